@@ -1,0 +1,583 @@
+"""The survey model: one validated structure for the CLI, the layers and the plugin.
+
+A survey is built once, from a ``survey.toml`` with its CSV tables
+(:func:`read_survey`) or from a metadata dict and :class:`~.tables.RawTable`
+objects made from QGIS layers (:func:`build_survey`).  Validation happens here
+and nowhere else; the reduction then works on integer codes and float arrays
+only.
+
+Index conventions used throughout the package
+---------------------------------------------
+* ``benchmarks``: row ``b`` of the benchmarks table.
+* *alignment point* ``g``: a (partial alignment, point) pair for every point
+  pointed on that alignment's plates: its target O first, then its controls,
+  then its photographed benchmarks.  ``survey.ap_*`` arrays are indexed by g.
+* *plate index* ``k``: position of a plate number in the sorted plate list of
+  its alignment, ``0 .. n_plates - 1``.
+"""
+
+import datetime as _dt
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SurveyError
+from .tables import RawTable, read_csv_table
+
+__all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
+           "ROLE_TARGET", "ROLE_CONTROL", "ROLE_BENCHMARK", "FORMATS"]
+
+FORMATS = ("profileshift/1",)
+ROLE_TARGET, ROLE_CONTROL, ROLE_BENCHMARK = 0, 1, 2
+METHODS = ("rigorous", "paper")
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """A partial alignment: camera centred over ``station`` S, aimed at ``target`` O."""
+    id: str
+    profile: str
+    station: str
+    target: str
+    controls: tuple
+    instrument_height_m: float
+    instrument_height_change_mm: float = 0.0
+    focal_length_change_mm: float = 0.0
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A profile line; its common line runs from ``common_line[0]`` to ``[1]``."""
+    id: str
+    common_line: tuple
+
+
+@dataclass
+class Benchmarks:
+    id: np.ndarray            # object array of str
+    profile: np.ndarray
+    alignment: np.ndarray     # '' where only a station/target
+    E: np.ndarray             # m, grid
+    N: np.ndarray
+    H: np.ndarray             # m
+    extra: dict               # further columns, carried to the outputs
+    rows: np.ndarray          # row numbers in the source table
+
+    def __len__(self):
+        return len(self.id)
+
+
+@dataclass
+class Geodetic:
+    b: np.ndarray             # benchmark index
+    dE: np.ndarray            # mm, grid
+    dN: np.ndarray
+    dH: np.ndarray
+    m_plan: np.ndarray        # mm, per plan axis
+    m_H: np.ndarray
+
+
+@dataclass
+class Taping:
+    b: np.ndarray
+    d_along: np.ndarray       # mm, along the benchmark's alignment, toward O positive
+    m_along: np.ndarray       # mm, NaN where not given
+
+
+@dataclass
+class Pointings:
+    """The stereocomparator record, one entry per pointing, as codes and floats."""
+    g: np.ndarray             # alignment point index
+    k: np.ndarray             # plate index within the alignment
+    forward: np.ndarray       # bool, pass F
+    x: np.ndarray             # mm, reference plate, origin at image of O (NaN: predict)
+    z: np.ndarray
+    px: np.ndarray            # mm, current minus reference plate
+    pz: np.ndarray
+    rows: np.ndarray          # row numbers in the source table
+
+    def __len__(self):
+        return len(self.g)
+
+
+@dataclass
+class Survey:
+    """A validated survey (format ``profileshift/1``).
+
+    Attributes of note: ``alignments`` and ``profiles`` (tuples of
+    dataclasses), ``benchmarks``/``geodetic``/``taping``/``pointings`` (column
+    arrays), the alignment-point arrays ``ap_alignment``, ``ap_benchmark``,
+    ``ap_role``, and per alignment ``plates[a]`` (sorted plate numbers).
+    """
+    name: str
+    crs: str
+    epochs: tuple             # (reference, current) ISO dates
+    focal_length_mm: float
+    profiles: tuple
+    alignments: tuple
+    benchmarks: Benchmarks
+    geodetic: Geodetic
+    taping: Taping
+    pointings: Pointings
+    pass_tolerance_mm: float
+    method: str
+    plates: tuple             # per alignment: int array of plate numbers
+    ap_alignment: np.ndarray
+    ap_benchmark: np.ndarray
+    ap_role: np.ndarray
+    source: str = ""          # the survey file (or a description)
+    table_names: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+
+    # ---- look-ups -------------------------------------------------------
+    def benchmark_index(self):
+        return {bid: i for i, bid in enumerate(self.benchmarks.id)}
+
+    @property
+    def n_plates_max(self):
+        return max(len(p) for p in self.plates)
+
+    def alignment_points(self, a):
+        """Alignment-point indices of alignment ``a`` (target first)."""
+        return np.flatnonzero(self.ap_alignment == a)
+
+
+# ---------------------------------------------------------------------------
+# TOML location helper: tomllib gives no line numbers, so find them in the text.
+
+class _TomlText:
+    def __init__(self, path, text):
+        self.path = path
+        self.lines = text.splitlines()
+
+    def line_of(self, key, section=None, index=0):
+        """1-based line of ``key =`` inside the ``index``-th ``[section]``/``[[section]]``."""
+        start, count, end = 0, -1, len(self.lines)
+        if section:
+            pat = re.compile(r"^\s*\[\[?\s*" + re.escape(section) + r"\s*\]\]?\s*(#.*)?$")
+            found = False
+            for i, line in enumerate(self.lines):
+                if pat.match(line):
+                    count += 1
+                    if count == index:
+                        start, found = i, True
+                        break
+            if not found:
+                return None
+            for j in range(start + 1, len(self.lines)):
+                if re.match(r"^\s*\[", self.lines[j]):
+                    end = j
+                    break
+        if key is None:
+            return start + 1
+        kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+        for i in range(start, end):
+            if kpat.match(self.lines[i]):
+                return i + 1
+        return start + 1 if section else None
+
+
+class _Meta:
+    """Access to the survey metadata with errors that point into the TOML."""
+
+    def __init__(self, data, name, text=None):
+        self.data = data
+        self.name = name
+        self.text = text
+
+    def error(self, message, key=None, section=None, index=0, label=None):
+        line = self.text.line_of(key, section, index) if self.text else None
+        label = label or (f"{section}[{index}].{key}" if section and key is not None
+                          else (f"{section}.{key}" if section else key))
+        return SurveyError(message, self.name, line, label)
+
+
+def _get(meta, d, key, kind, section=None, index=0, default=None, required=True):
+    if key not in d:
+        if required and default is None:
+            raise meta.error(f"missing key '{key}'", key if not section else None,
+                             section, index, label=(f"{section}[{index}].{key}" if section
+                                                    else key))
+        return default
+    v = d[key]
+    if kind is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise meta.error(f"expected a number, got {v!r}", key, section, index)
+        return float(v)
+    if kind is str:
+        if not isinstance(v, str) or not v.strip():
+            raise meta.error(f"expected a non-empty string, got {v!r}", key, section, index)
+        return v.strip()
+    if kind is list:
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+            raise meta.error(f"expected a list of benchmark ids, got {v!r}", key, section,
+                             index)
+        return [s.strip() for s in v]
+    return v
+
+
+def read_survey(path):
+    """Read and validate a ``profileshift/1`` survey.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``survey.toml``; table paths in it are relative to its folder.
+
+    Returns
+    -------
+    Survey
+
+    Raises
+    ------
+    SurveyError
+        On any bad input, with file, row/line and column/key.
+    """
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore
+    path = os.fspath(path)
+    name = os.path.basename(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SurveyError("survey file not found", path) from None
+    except IsADirectoryError:
+        raise SurveyError("expected a survey .toml file, got a folder", path) from None
+    try:
+        text = raw.decode("utf-8")
+        data = tomllib.loads(text)
+    except UnicodeDecodeError as e:
+        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+    meta = _Meta(data, name, _TomlText(path, text))
+    base = os.path.dirname(os.path.abspath(path))
+    tables_d = data.get("tables")
+    if not isinstance(tables_d, dict):
+        raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
+                         "and parallaxes", None, label="tables")
+    tables, table_paths = {}, {}
+    for key in ("benchmarks", "geodetic", "taping", "parallaxes"):
+        rel = _get(meta, tables_d, key, str, "tables")
+        p = os.path.normpath(os.path.join(base, rel))
+        table_paths[key] = p
+        if not os.path.isfile(p):
+            raise meta.error(f"table file '{rel}' not found (looked in {base})", key, "tables")
+        tables[key] = read_csv_table(p, rel)
+    survey = build_survey(data, tables, source=path, meta=meta)
+    survey.table_names = {k: t.name for k, t in tables.items()}
+    survey.options["table_paths"] = table_paths
+    return survey
+
+
+def _iso(meta, d, key):
+    v = _get(meta, d, key, None, "epochs")
+    if isinstance(v, (_dt.date,)):
+        return v.isoformat()[:10]
+    try:
+        return _dt.date.fromisoformat(str(v)).isoformat()
+    except ValueError:
+        raise meta.error(f"expected an ISO date YYYY-MM-DD, got {v!r}", key, "epochs") from None
+
+
+def build_survey(data, tables, source="", meta=None):
+    """Validate metadata and tables into a :class:`Survey`.
+
+    Parameters
+    ----------
+    data : dict
+        The survey metadata with the structure of ``survey.toml`` (the plugin
+        builds it from its parameters and the alignments table).
+    tables : dict of RawTable
+        Keys ``benchmarks``, ``geodetic``, ``taping``, ``parallaxes``.
+    source : str
+        Name of the survey used in messages.
+    """
+    meta = meta or _Meta(data, os.path.basename(source) or "survey", None)
+    fmt = data.get("format", "profileshift/1")
+    if fmt not in FORMATS:
+        raise meta.error(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}",
+                         "format")
+    name = str(data.get("name", "") or os.path.basename(source))
+    crs = _get(meta, data, "crs", str)
+    epochs_d = data.get("epochs")
+    if not isinstance(epochs_d, dict):
+        raise meta.error("missing section [epochs] with reference and current dates", None,
+                         label="epochs")
+    epochs = (_iso(meta, epochs_d, "reference"), _iso(meta, epochs_d, "current"))
+    if epochs[1] <= epochs[0]:
+        raise meta.error(f"the current epoch {epochs[1]} must be later than the reference "
+                         f"{epochs[0]}", "current", "epochs")
+    cam = data.get("camera")
+    if not isinstance(cam, dict):
+        raise meta.error("missing section [camera] with focal_length_mm", None, label="camera")
+    f = _get(meta, cam, "focal_length_mm", float, "camera")
+    if not f > 0:
+        raise meta.error(f"focal_length_mm must be positive, got {f}", "focal_length_mm",
+                         "camera")
+    opts = data.get("options", {}) or {}
+    tol = _get(meta, opts, "pass_tolerance_mm", float, "options", default=0.015)
+    if not tol > 0:
+        raise meta.error(f"pass_tolerance_mm must be positive, got {tol}",
+                         "pass_tolerance_mm", "options")
+    method = opts.get("method", "rigorous")
+    if method not in METHODS:
+        raise meta.error(f"method must be one of {', '.join(METHODS)}, got {method!r}",
+                         "method", "options")
+
+    # ---- benchmarks ------------------------------------------------------
+    bt = tables["benchmarks"]
+    bt.require("id", "profile", "alignment", "E_m", "N_m", "H_m")
+    ids = bt.strings("id")
+    seen = {}
+    for i, bid in enumerate(ids):
+        if bid in seen:
+            raise bt.error(f"duplicate benchmark id '{bid}' (first at row "
+                           f"{bt.row_numbers[seen[bid]]})", i, "id")
+        seen[bid] = i
+    bindex = seen
+    bm = Benchmarks(ids, bt.strings("profile"), bt.strings("alignment", required=False),
+                    bt.floats("E_m"), bt.floats("N_m"), bt.floats("H_m"),
+                    bt.extra_columns({"id", "profile", "alignment", "E_m", "N_m", "H_m"}),
+                    bt.row_numbers)
+
+    # ---- profiles and alignments ----------------------------------------
+    prof_list = data.get("profile", [])
+    if not isinstance(prof_list, list) or not prof_list:
+        raise meta.error("expected at least one [[profile]]", None, label="profile")
+    profiles = []
+    for j, p in enumerate(prof_list):
+        pid = _get(meta, p, "id", str, "profile", j)
+        members = [i for i in range(len(ids)) if bm.profile[i] == pid]
+        if not members:
+            raise meta.error(f"profile '{pid}' has no benchmarks in "
+                             f"{bt.name}", "id", "profile", j)
+        cl = p.get("common_line")
+        if cl is None:
+            cl = (ids[members[0]], ids[members[-1]])
+        else:
+            cl = _get(meta, p, "common_line", list, "profile", j)
+            if len(cl) != 2 or cl[0] == cl[1]:
+                raise meta.error("common_line must name two different benchmarks",
+                                 "common_line", "profile", j)
+            for c in cl:
+                if c not in bindex:
+                    raise meta.error(f"common_line benchmark '{c}' is not in {bt.name}",
+                                     "common_line", "profile", j)
+        profiles.append(Profile(pid, tuple(cl)))
+    prof_ids = [p.id for p in profiles]
+    for i, pid in enumerate(bm.profile):
+        if pid not in prof_ids:
+            raise bt.error(f"profile '{pid}' is not declared in the survey's [[profile]] "
+                           f"list ({', '.join(prof_ids)})", i, "profile")
+
+    al_list = data.get("alignment", [])
+    if not isinstance(al_list, list) or not al_list:
+        raise meta.error("expected at least one [[alignment]]", None, label="alignment")
+    alignments = []
+    for j, a in enumerate(al_list):
+        aid = _get(meta, a, "id", str, "alignment", j)
+        if aid in [x.id for x in alignments]:
+            raise meta.error(f"duplicate alignment id '{aid}'", "id", "alignment", j)
+        prof = _get(meta, a, "profile", str, "alignment", j)
+        if prof not in prof_ids:
+            raise meta.error(f"unknown profile '{prof}'", "profile", "alignment", j)
+        st = _get(meta, a, "station", str, "alignment", j)
+        tg = _get(meta, a, "target", str, "alignment", j)
+        for key, v in (("station", st), ("target", tg)):
+            if v not in bindex:
+                raise meta.error(f"{key} '{v}' is not in {bt.name}", key, "alignment", j)
+        if st == tg:
+            raise meta.error(f"station and target are both '{st}': an alignment needs two "
+                             "different benchmarks", "target", "alignment", j)
+        ctl = _get(meta, a, "controls", list, "alignment", j, default=[], required=False)
+        for c in ctl:
+            if c not in bindex:
+                raise meta.error(f"control '{c}' is not in {bt.name}", "controls",
+                                 "alignment", j)
+            if c in (st, tg):
+                raise meta.error(f"control '{c}' is the station or the target of the "
+                                 "alignment", "controls", "alignment", j)
+        if len(set(ctl)) != len(ctl):
+            raise meta.error("a control is listed twice", "controls", "alignment", j)
+        h = _get(meta, a, "instrument_height_m", float, "alignment", j)
+        dh = _get(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
+        df = _get(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
+                  required=False)
+        ia, ib = bindex[st], bindex[tg]
+        if np.hypot(bm.E[ib] - bm.E[ia], bm.N[ib] - bm.N[ia]) < 1.0:
+            raise meta.error(f"station '{st}' and target '{tg}' are less than 1 m apart in "
+                             "plan", "target", "alignment", j)
+        alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
+    al_index = {a.id: j for j, a in enumerate(alignments)}
+    for i, aid in enumerate(bm.alignment):
+        if aid and aid not in al_index:
+            raise bt.error(f"alignment '{aid}' is not declared in the survey's "
+                           f"[[alignment]] list ({', '.join(al_index)})", i, "alignment")
+    for j, a in enumerate(alignments):
+        for c in a.controls:
+            if bm.alignment[bindex[c]] != a.id:
+                raise bt.error(f"control '{c}' of alignment {a.id} must be photographed "
+                               f"in it: expected '{a.id}' in its alignment column",
+                               bindex[c], "alignment")
+
+    # ---- alignment points ------------------------------------------------
+    ap_a, ap_b, ap_r = [], [], []
+    for j, a in enumerate(alignments):
+        ap_a.append(j); ap_b.append(bindex[a.target]); ap_r.append(ROLE_TARGET)
+        for c in a.controls:
+            ap_a.append(j); ap_b.append(bindex[c]); ap_r.append(ROLE_CONTROL)
+        for i in range(len(ids)):
+            if bm.alignment[i] == a.id and ids[i] not in a.controls:
+                if ids[i] in (a.station, a.target):
+                    raise bt.error(f"'{ids[i]}' is the station or target of {a.id}; leave "
+                                   "its alignment column empty", i, "alignment")
+                ap_a.append(j); ap_b.append(i); ap_r.append(ROLE_BENCHMARK)
+    ap_a, ap_b, ap_r = (np.array(v, dtype=np.int64) for v in (ap_a, ap_b, ap_r))
+    g_of = {(int(a), int(b)): g for g, (a, b) in enumerate(zip(ap_a, ap_b))}
+
+    # ---- geodetic --------------------------------------------------------
+    gt = tables["geodetic"]
+    gt.require("id", "dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm")
+    g_ids = gt.strings("id")
+    g_b = _lookup(gt, g_ids, bindex, bt.name)
+    _no_dupes(gt, g_ids)
+    geo = Geodetic(g_b, gt.floats("dE_mm"), gt.floats("dN_mm"), gt.floats("dH_mm"),
+                   gt.floats("m_plan_mm"), gt.floats("m_H_mm"))
+    for col, arr in (("m_plan_mm", geo.m_plan), ("m_H_mm", geo.m_H)):
+        bad = np.flatnonzero(arr < 0)
+        if bad.size:
+            raise gt.error("a standard error cannot be negative", bad[0], col)
+    have_geo = set(g_ids)
+    for j, a in enumerate(alignments):
+        for key, v in (("station", a.station), ("target", a.target)):
+            if v not in have_geo:
+                raise meta.error(f"{key} '{v}' of {a.id} has no shift in {gt.name} (give "
+                                 "zeros if it is stable)", key, "alignment", j)
+        for c in a.controls:
+            if c not in have_geo:
+                raise meta.error(f"control '{c}' of {a.id} has no shift in {gt.name}",
+                                 "controls", "alignment", j)
+
+    # ---- taping ----------------------------------------------------------
+    tt = tables["taping"]
+    tt.require("id", "d_along_mm")
+    t_ids = tt.strings("id")
+    t_b = _lookup(tt, t_ids, bindex, bt.name)
+    _no_dupes(tt, t_ids)
+    tap = Taping(t_b, tt.floats("d_along_mm"), tt.floats("m_along_mm", required=False,
+                                                           allow_empty=True))
+    bad = np.flatnonzero(tap.m_along < 0)
+    if bad.size:
+        raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
+    have_tap = set(t_ids)
+    for g in np.flatnonzero(ap_r == ROLE_BENCHMARK):
+        b = ap_b[g]
+        if ids[b] not in have_tap:
+            raise bt.error(f"benchmark '{ids[b]}' has no along-line shift in {tt.name}",
+                           b, "id")
+
+    # ---- parallaxes ------------------------------------------------------
+    pt = tables["parallaxes"]
+    pt.require("alignment", "plate", "id", "pass", "px_mm", "pz_mm")
+    p_al = pt.strings("alignment")
+    p_ids = pt.strings("id")
+    p_pass = pt.strings("pass")
+    plate = pt.ints("plate")
+    px, pz = pt.floats("px_mm"), pt.floats("pz_mm")
+    x = pt.floats("x_mm", required=False, allow_empty=True)
+    z = pt.floats("z_mm", required=False, allow_empty=True)
+    n = len(pt)
+    a_code = np.empty(n, dtype=np.int64)
+    g_code = np.empty(n, dtype=np.int64)
+    # codes by dictionary look-up over the distinct values only
+    for val, where in _groups(p_al):
+        if val not in al_index:
+            raise pt.error(f"unknown alignment '{val}' (declared: {', '.join(al_index)})",
+                           where[0], "alignment")
+        a_code[where] = al_index[val]
+    upass = {"F": True, "B": False, "f": True, "b": False}
+    fwd = np.empty(n, dtype=bool)
+    for val, where in _groups(p_pass):
+        if val not in upass:
+            raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
+                           where[0], "pass")
+        fwd[where] = upass[val]
+    pair = np.char.add(np.char.add(p_al.astype(str), "\x00"), p_ids.astype(str)) if n else p_ids
+    for val, where in _groups(pair):
+        aid, bid = val.split("\x00")
+        if bid not in bindex:
+            raise pt.error(f"benchmark '{bid}' is not in {bt.name}", where[0], "id")
+        key = (al_index[aid], bindex[bid])
+        if key not in g_of:
+            al = alignments[al_index[aid]]
+            raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
+                           f"benchmark of {aid} (station {al.station} is not pointed)",
+                           where[0], "id")
+        g_code[where] = g_of[key]
+    plates = []
+    k_code = np.empty(n, dtype=np.int64)
+    for j, a in enumerate(alignments):
+        sel = np.flatnonzero(a_code == j)
+        pn, inv = np.unique(plate[sel], return_inverse=True)
+        k_code[sel] = inv
+        if len(pn) < 2:
+            raise meta.error(f"alignment {a.id} has {len(pn)} plate(s) in {pt.name}: at least "
+                             "two are needed for the precision of the plate mean", "id",
+                             "alignment", j)
+        plates.append(pn)
+        # every plate has the target; every point of the alignment has pointings
+        gs = np.flatnonzero(ap_a == j)
+        seen_gk = np.zeros((len(gs), len(pn)), dtype=bool)
+        local = np.searchsorted(gs, g_code[sel])
+        seen_gk[local, inv] = True
+        miss_o = np.flatnonzero(~seen_gk[0])
+        if miss_o.size:
+            first = sel[inv == miss_o[0]][0]
+            raise pt.error(f"plate {pn[miss_o[0]]} of {a.id} has no pointing on the target "
+                           f"'{a.target}' (the origin of image coordinates)", first, "id")
+        for li in np.flatnonzero(~seen_gk.any(axis=1)):
+            b = ap_b[gs[li]]
+            what = "control" if ap_r[gs[li]] == ROLE_CONTROL else "benchmark"
+            raise bt.error(f"{what} '{ids[b]}' is photographed in {a.id} but has no pointings "
+                           f"in {pt.name}", b, "alignment")
+    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers)
+    return Survey(name, crs, epochs, f, tuple(profiles), tuple(alignments), bm, geo, tap, poi,
+                  tol, method, tuple(plates), ap_a, ap_b, ap_r, source=str(source),
+                  table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
+
+
+def _groups(values):
+    """(value, indices) for each distinct value, in order of first appearance."""
+    if len(values) == 0:
+        return []
+    uniq, first, inv = np.unique(values.astype(str), return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    sort = np.argsort(inv, kind="stable")
+    bounds = np.cumsum(np.bincount(inv, minlength=len(uniq)))
+    starts = np.concatenate(([0], bounds[:-1]))
+    return [(str(uniq[u]), sort[starts[u]:bounds[u]]) for u in order]
+
+
+def _lookup(table, ids, bindex, bname):
+    out = np.empty(len(ids), dtype=np.int64)
+    for i, v in enumerate(ids):
+        if v not in bindex:
+            raise table.error(f"benchmark '{v}' is not in {bname}", i, "id")
+        out[i] = bindex[v]
+    return out
+
+
+def _no_dupes(table, ids):
+    seen = {}
+    for i, v in enumerate(ids):
+        if v in seen:
+            raise table.error(f"duplicate row for benchmark '{v}' (first at row "
+                              f"{table.row_numbers[seen[v]]})", i, "id")
+        seen[v] = i

@@ -1,0 +1,162 @@
+"""Tables as typed columns, from CSV files or from any row source.
+
+A :class:`RawTable` is the one door through which tabular input enters the
+survey model: the CSV reader builds it from a file, the QGIS plugin builds it
+from a layer's features (:meth:`RawTable.from_rows`).  Typed access converts a
+whole column at once and reports the first bad cell as a :class:`SurveyError`
+naming the table, the row and the column.
+"""
+
+import csv
+import math
+
+import numpy as np
+
+from .errors import SurveyError
+
+__all__ = ["RawTable", "read_csv_table"]
+
+
+def _blank(v):
+    return v is None or (isinstance(v, str) and v.strip() == "") or (
+        isinstance(v, float) and math.isnan(v))
+
+
+class RawTable:
+    """Rows of a table, untyped, with the row numbers the user sees.
+
+    Parameters
+    ----------
+    name : str
+        File or layer name used in error messages.
+    header : list of str
+        Column names.
+    rows : list of sequence
+        Cell values (str, numbers or None), one sequence per record.
+    row_numbers : sequence of int, optional
+        The row number of each record as the user sees it (default: the CSV
+        convention, header = row 1, first record = row 2).
+    """
+
+    def __init__(self, name, header, rows, row_numbers=None):
+        self.name = name
+        self.header = [h.strip() for h in header]
+        self.rows = rows
+        self.row_numbers = (np.arange(2, len(rows) + 2) if row_numbers is None
+                            else np.asarray(row_numbers))
+        self._index = {h: i for i, h in enumerate(self.header)}
+
+    @classmethod
+    def from_rows(cls, name, header, rows, row_numbers=None):
+        """Build from already-read records (e.g. QGIS features' attributes)."""
+        return cls(name, list(header), [list(r) for r in rows], row_numbers)
+
+    def __len__(self):
+        return len(self.rows)
+
+    def has(self, column):
+        return column in self._index
+
+    def error(self, message, i=None, column=None):
+        """A SurveyError located at record ``i`` (0-based) and ``column``."""
+        row = None if i is None else int(self.row_numbers[i])
+        return SurveyError(message, self.name, row, column)
+
+    def require(self, *columns):
+        for c in columns:
+            if c not in self._index:
+                raise SurveyError(f"missing column '{c}' (columns present: "
+                                  f"{', '.join(self.header) or 'none'})", self.name, 1, c)
+
+    def raw(self, column):
+        j = self._index[column]
+        return [r[j] if j < len(r) else None for r in self.rows]
+
+    def strings(self, column, required=True):
+        """Column as an array of stripped str; empty cells error if required."""
+        if column not in self._index:
+            if required:
+                self.require(column)
+            return np.array([""] * len(self.rows), dtype=object)
+        out = []
+        for i, v in enumerate(self.raw(column)):
+            if _blank(v):
+                if required:
+                    raise self.error("expected a value, found an empty cell", i, column)
+                out.append("")
+            else:
+                s = str(v).strip()
+                if isinstance(v, float) and v.is_integer():
+                    s = str(int(v))
+                out.append(s)
+        return np.array(out, dtype=object)
+
+    def floats(self, column, required=True, allow_empty=False):
+        """Column as float64; empty cells become NaN where ``allow_empty``."""
+        if column not in self._index:
+            if required:
+                self.require(column)
+            return np.full(len(self.rows), np.nan)
+        vals = self.raw(column)
+        try:  # fast path: a clean column converts in one call
+            out = np.array(vals, dtype=np.float64)
+            if np.isfinite(out).all():
+                return out
+        except (TypeError, ValueError):
+            pass
+        out = np.empty(len(vals))
+        for i, v in enumerate(vals):
+            if _blank(v):
+                if not allow_empty:
+                    raise self.error("expected a number, found an empty cell", i, column)
+                out[i] = np.nan
+                continue
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                raise self.error(f"expected a number, got {str(v)!r}", i, column) from None
+            if not math.isfinite(x):
+                raise self.error(f"expected a finite number, got {str(v)!r}", i, column)
+            out[i] = x
+        return out
+
+    def ints(self, column):
+        x = self.floats(column)
+        bad = np.flatnonzero(x != np.round(x))
+        if bad.size:
+            raise self.error(f"expected a whole number, got {self.raw(column)[bad[0]]!r}",
+                             bad[0], column)
+        return x.astype(np.int64)
+
+    def extra_columns(self, known):
+        """Columns beyond ``known``, as str arrays (carried to the outputs)."""
+        return {c: self.strings(c, required=False) for c in self.header
+                if c not in known and c}
+
+
+def read_csv_table(path, name=None):
+    """Read a UTF-8, comma-separated CSV with a header row into a RawTable."""
+    name = name or str(path)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            try:
+                header = next(reader)
+            except StopIteration:
+                raise SurveyError("the table is empty: expected a header row", name, 1) from None
+            rows, numbers = [], []
+            for row in reader:
+                if not row or all(not c.strip() for c in row):
+                    continue
+                if len(row) > len(header):
+                    raise SurveyError(f"{len(row)} cells but the header has {len(header)}",
+                                      name, reader.line_num)
+                rows.append(row)
+                numbers.append(reader.line_num)
+    except FileNotFoundError:
+        raise SurveyError("table file not found", name) from None
+    except UnicodeDecodeError as e:
+        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
+    except csv.Error as e:
+        raise SurveyError(f"malformed CSV ({e})", name) from None
+    return RawTable(name, header, rows, numbers)
