@@ -1,0 +1,798 @@
+"""Coordinates of points from a stereopair (after M. A. Blyumin).
+
+Space intersection of the rays of a stereopair taken with base ``B`` by two
+cameras with principal distances ``f1`` and ``f2``, orientation corrections and
+a-priori standard errors of the result, re-derived in the project's conventions
+(see ``docs/stereopair.md`` for the derivations and the map to the printed
+equations).
+
+Frames and signs
+----------------
+*Base frame* (the "left-camera frame" of the print, which coincides with the
+left camera's own frame in the normal case): origin at the left projection
+centre; ``X`` horizontal along the base toward the right station; ``Y``
+horizontal, perpendicular to the base, forward (the normal-case optical axis,
+depth); ``Z`` up.  The right projection centre is at ``(B, 0, 0)``.
+
+Image coordinates ``x`` (right) and ``z`` (up) in millimetres, as on a positive
+print looking along the optical axis.  A point in front of the cameras has the
+x-parallax ``p = x1 - x2 > 0`` (normal case: ``Y = B f / p``).
+
+Orientation of one camera, applied in this order to the measured coordinates:
+
+``alpha`` (radians)
+    Roll (swing, the printed "угол крена") of the frame about the optical axis:
+    the angle from the horizontal to the frame's x axis, counter-clockwise
+    positive as seen on the positive print (right side of the frame up).  The
+    levelled coordinates are ``x' = x cos(alpha) - z sin(alpha)``,
+    ``z' = x sin(alpha) + z cos(alpha)``; the print has ``- z cos(alpha)`` in
+    ``z'``, a sign error (that would be a reflection, not a rotation).
+``Fx, Fz`` (mm)
+    Lumped corrections ``Fx = x0 + f*yaw``, ``Fz = z0 + f*tilt``: the levelled
+    image coordinates of the vanishing point of the nominal axis direction
+    (the base normal, turned by the convergence).  ``yaw`` (the printed
+    ``alpha`` of ``F_x``, a different angle from the roll) is the turn of the
+    optical axis to the LEFT of its nominal direction (counter-clockwise seen
+    from above, a positive rotation about +Z); ``tilt`` (the printed
+    ``omega``) is the depression of the optical axis (positive DOWN).  With
+    these signs the corrections are subtracted, as printed:
+    ``X' = x' - Fx``, ``Z' = z' - Fz``.  The first-order form holds for
+    ``x, z << f``; exactly, ``Fx - x0' = f tan(yaw) / cos(tilt)`` and
+    ``Fz - z0' = f tan(tilt)`` (see :func:`orientation_corrections`).
+``convergence`` (radians)
+    Each optical axis is turned toward the other station by this angle (the
+    left one to the right, the right one to the left; the axes meet at
+    ``2*convergence``).  Zero is the normal case.
+
+All functions are vectorised: array arguments broadcast against each other.
+"""
+
+import csv
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "orientation_corrections",
+    "level_image_coordinates",
+    "camera_rays",
+    "intersect_stereopair",
+    "intersect_stereopair_approx",
+    "stereopair_accuracy",
+    "stereopair_accuracy_normal",
+    "stereo_to_map",
+    "StereopairTable",
+    "read_stereopair_table",
+]
+
+
+def orientation_corrections(f_mm, yaw=0.0, tilt=0.0, *, x0_mm=0.0, z0_mm=0.0,
+                            exact=True):
+    """Orientation corrections ``Fx, Fz`` from the principal point and angles.
+
+    Parameters
+    ----------
+    f_mm : array_like
+        Principal distance, mm.
+    yaw : array_like
+        Turn of the optical axis to the left of its nominal direction
+        (counter-clockwise seen from above), radians.
+    tilt : array_like
+        Depression of the optical axis (positive down), radians.
+    x0_mm, z0_mm : array_like
+        Principal point in the levelled image coordinates, mm.
+    exact : bool
+        ``True``: the vanishing point of the nominal axis direction,
+        ``Fx = x0 + f tan(yaw)/cos(tilt)``, ``Fz = z0 + f tan(tilt)``.
+        ``False``: Blyumin's first-order form ``Fx = x0 + f*yaw``,
+        ``Fz = z0 + f*tilt``.
+
+    Returns
+    -------
+    Fx, Fz : ndarray
+        Corrections, mm, to be subtracted from the levelled coordinates.
+
+    Examples
+    --------
+    >>> Fx, Fz = orientation_corrections(50.0, 0.001, 0.002, exact=False)
+    >>> round(float(Fx), 6), round(float(Fz), 6)
+    (0.05, 0.1)
+    """
+    f = np.asarray(f_mm, dtype=float)
+    yaw = np.asarray(yaw, dtype=float)
+    tilt = np.asarray(tilt, dtype=float)
+    if exact:
+        return (x0_mm + f * np.tan(yaw) / np.cos(tilt), z0_mm + f * np.tan(tilt))
+    return x0_mm + f * yaw, z0_mm + f * tilt
+
+
+def level_image_coordinates(x_mm, z_mm, alpha=0.0, Fx=0.0, Fz=0.0):
+    """Blyumin's "pre-transformation": roll removed, corrections subtracted.
+
+    ``X' = x cos(alpha) - z sin(alpha) - Fx``,
+    ``Z' = x sin(alpha) + z cos(alpha) - Fz`` (the print's ``- z cos`` in
+    ``Z'`` is a sign error).  First order in the yaw and tilt contained in
+    ``Fx, Fz``; exact for the roll and a principal-point offset.
+
+    Parameters
+    ----------
+    x_mm, z_mm : array_like
+        Measured image coordinates, mm.
+    alpha : array_like
+        Roll of the frame, radians (see the module notes).
+    Fx, Fz : array_like
+        Orientation corrections, mm.
+
+    Returns
+    -------
+    xl, zl : ndarray
+        Pre-transformed ("normal-case") image coordinates, mm.
+
+    Examples
+    --------
+    >>> xl, zl = level_image_coordinates(1.0, 0.0, alpha=np.pi / 2)
+    >>> round(float(xl), 12), round(float(zl), 12)
+    (0.0, 1.0)
+    """
+    x = np.asarray(x_mm, dtype=float)
+    z = np.asarray(z_mm, dtype=float)
+    c, s = np.cos(alpha), np.sin(alpha)
+    return x * c - z * s - Fx, x * s + z * c - Fz
+
+
+def camera_rays(x_mm, z_mm, f_mm, *, alpha=0.0, Fx=0.0, Fz=0.0, x0_mm=0.0,
+                z0_mm=0.0, heading=0.0):
+    """Directions of the rays of image points in the base frame (exact).
+
+    The measured coordinates are reduced to the principal point
+    ``(x0_mm, z0_mm)`` (measured system) and levelled by the roll; the yaw
+    and tilt are recovered exactly from what remains of ``Fx, Fz`` (the
+    vanishing point of the nominal direction, see
+    :func:`orientation_corrections`); the ray ``(x', f, z')`` of the levelled
+    camera is rotated by ``R = Rz(heading + yaw) @ Rx(-tilt)``.
+
+    Parameters
+    ----------
+    x_mm, z_mm : array_like
+        Measured image coordinates, mm.
+    f_mm : array_like
+        Principal distance, mm.
+    alpha, Fx, Fz : array_like
+        Roll (radians) and the lumped corrections (mm), see the module notes.
+    x0_mm, z0_mm : array_like
+        The principal-point part of ``Fx, Fz`` in the measured system, mm
+        (default 0: ``Fx, Fz`` are due to the angles alone).
+    heading : array_like
+        Nominal direction of the optical axis, counter-clockwise from the base
+        normal seen from above, radians (``-convergence`` for the left camera,
+        ``+convergence`` for the right one).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Ray directions ``(X, Y, Z)`` in the base frame, in mm (not unit).
+    """
+    x = np.asarray(x_mm, dtype=float)
+    z = np.asarray(z_mm, dtype=float)
+    f = np.asarray(f_mm, dtype=float)
+    c, s = np.cos(alpha), np.sin(alpha)
+    a, b = x - x0_mm, z - z0_mm
+    u = a * c - b * s
+    w = a * s + b * c
+    # what is left of F after the levelled principal point: angles
+    x0l = x0_mm * c - z0_mm * s
+    z0l = x0_mm * s + z0_mm * c
+    tilt = np.arctan2(Fz - z0l, f)
+    yaw = np.arctan((Fx - x0l) * np.cos(tilt) / f)
+    # Rx(-tilt): axis turned down by tilt
+    ct, st = np.cos(tilt), np.sin(tilt)
+    v1 = f * ct + w * st
+    w1 = -f * st + w * ct
+    # Rz(phi): counter-clockwise about +Z
+    phi = heading + yaw
+    cp, sp = np.cos(phi), np.sin(phi)
+    X = u * cp - v1 * sp
+    Y = u * sp + v1 * cp
+    X, Y, w1 = np.broadcast_arrays(X, Y, w1)
+    return np.stack([X, Y, w1], axis=-1)
+
+
+def intersect_stereopair(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, alpha1=0.0,
+                         alpha2=0.0, Fx1=0.0, Fz1=0.0, Fx2=0.0, Fz2=0.0,
+                         convergence=0.0, x01_mm=0.0, z01_mm=0.0, x02_mm=0.0,
+                         z02_mm=0.0, method="midpoint", return_gap=False):
+    """Rigorous space intersection of a stereopair.
+
+    Rays are built with full rotation matrices (:func:`camera_rays`) from the
+    left centre ``(0, 0, 0)`` and the right centre ``(B, 0, 0)``.
+
+    Parameters
+    ----------
+    x1, z1, x2, z2 : array_like
+        Measured image coordinates on the left and right frames, mm.
+    base_m : array_like
+        Base ``B``, m (horizontal, along +X).
+    f1_mm, f2_mm : array_like
+        Principal distances, mm.
+    alpha1, alpha2 : array_like
+        Rolls of the frames, radians.
+    Fx1, Fz1, Fx2, Fz2 : array_like
+        Orientation corrections ``Fx = x0 + f*yaw``, ``Fz = z0 + f*tilt``, mm.
+    convergence : array_like
+        Inward turn of each optical axis, radians.
+    x01_mm, z01_mm, x02_mm, z02_mm : array_like
+        Principal-point parts of the corrections (measured systems), mm.
+    method : {"midpoint", "left"}
+        ``"midpoint"``: the least-squares point, midway along the common
+        perpendicular of the two rays.  ``"left"``: Blyumin's N-form, the
+        point on the left ray whose horizontal projection lies on the right
+        ray's, ``N = B Y2' / (X1' Y2' - Y1' X2')``, ``(X, Y, Z) = N (X1', Y1', Z1')``.
+        Both are exact for consistent rays; they differ with noise.
+    return_gap : bool
+        Also return the shortest distance between the two rays, m.
+
+    Returns
+    -------
+    X, Y, Z : ndarray
+        Coordinates in the base frame, m.
+    gap : ndarray
+        Only with ``return_gap``.
+
+    Examples
+    --------
+    Normal case: ``Y = B f / p``.
+
+    >>> X, Y, Z = intersect_stereopair(2.0, 1.0, 1.0, 1.0, 10.0, 50.0, 50.0)
+    >>> [round(float(v), 9) for v in (X, Y, Z)]
+    [20.0, 500.0, 10.0]
+    """
+    d1 = camera_rays(x1, z1, f1_mm, alpha=alpha1, Fx=Fx1, Fz=Fz1, x0_mm=x01_mm,
+                     z0_mm=z01_mm, heading=-np.asarray(convergence, dtype=float))
+    d2 = camera_rays(x2, z2, f2_mm, alpha=alpha2, Fx=Fx2, Fz=Fz2, x0_mm=x02_mm,
+                     z0_mm=z02_mm, heading=np.asarray(convergence, dtype=float))
+    d1, d2 = np.broadcast_arrays(d1, d2)
+    B = np.asarray(base_m, dtype=float)
+    if method == "left":
+        N = B * d2[..., 1] / (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
+        P = N[..., None] * d1
+        if return_gap:
+            Q = P - np.stack(np.broadcast_arrays(B, 0.0, 0.0), axis=-1)
+            cr = np.cross(Q, d2)
+            gap = np.linalg.norm(cr, axis=-1) / np.linalg.norm(d2, axis=-1)
+    elif method == "midpoint":
+        # minimise |s d1 - (b + t d2)|^2, b = (B, 0, 0)
+        a = np.einsum("...i,...i", d1, d1)
+        bb = np.einsum("...i,...i", d1, d2)
+        c = np.einsum("...i,...i", d2, d2)
+        d = -B * d1[..., 0]
+        e = -B * d2[..., 0]
+        den = a * c - bb * bb
+        s = (bb * e - c * d) / den
+        t = (a * e - bb * d) / den
+        P1 = s[..., None] * d1
+        P2 = t[..., None] * d2
+        P2 = P2 + np.stack(np.broadcast_arrays(B + 0 * t, 0 * t, 0 * t), axis=-1)
+        P = 0.5 * (P1 + P2)
+        if return_gap:
+            gap = np.linalg.norm(P1 - P2, axis=-1)
+    else:
+        raise ValueError(f"method must be 'midpoint' or 'left', not {method!r}")
+    out = (P[..., 0], P[..., 1], P[..., 2])
+    return out + (gap,) if return_gap else out
+
+
+def intersect_stereopair_approx(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *,
+                                alpha1=0.0, alpha2=0.0, Fx1=0.0, Fz1=0.0,
+                                Fx2=0.0, Fz2=0.0):
+    """Blyumin's working formulas after pre-transformation (normal case).
+
+    With the pre-transformed coordinates ``x°, z°`` of
+    :func:`level_image_coordinates` and ``D = x1° f2 - x2° f1``::
+
+        X = B f2 x1° / D,   Y = B f2 f1 / D,   Z = B f2 z1° / D.
+
+    Exact in the normal case with rolls and principal-point offsets; the
+    yaw and tilt in ``Fx, Fz`` are taken to first order, so the relative error
+    grows linearly with them, about ``angle * x / f`` (the print's
+    ``x, z << f``).  Convergent pairs need :func:`intersect_stereopair`.
+
+    Parameters
+    ----------
+    x1, z1, x2, z2 : array_like
+        Measured image coordinates, mm.
+    base_m : array_like
+        Base, m.
+    f1_mm, f2_mm : array_like
+        Principal distances, mm.
+    alpha1, alpha2, Fx1, Fz1, Fx2, Fz2 : array_like
+        Rolls (radians) and corrections (mm), as in
+        :func:`intersect_stereopair`.
+
+    Returns
+    -------
+    X, Y, Z : ndarray
+        Coordinates in the base frame, m.
+
+    Examples
+    --------
+    >>> X, Y, Z = intersect_stereopair_approx(2.0, 1.0, 1.0, 1.0, 10.0, 50.0, 50.0)
+    >>> [round(float(v), 9) for v in (X, Y, Z)]
+    [20.0, 500.0, 10.0]
+    """
+    X1, Z1 = level_image_coordinates(x1, z1, alpha1, Fx1, Fz1)
+    X2, _ = level_image_coordinates(x2, z2, alpha2, Fx2, Fz2)
+    N = np.asarray(base_m, dtype=float) * f2_mm / (X1 * f2_mm - X2 * f1_mm)
+    return N * X1, N * np.asarray(f1_mm, dtype=float), N * Z1
+
+
+# -- accuracy -----------------------------------------------------------------
+
+_SOURCES = ("B", "f1", "f2", "x1", "z1", "x2", "z2", "alpha1", "alpha2",
+            "Fx1", "Fx2", "Fz1", "Fz2")
+
+
+def stereopair_accuracy(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, m_B=0.0,
+                        m_f=0.0, m_x=0.0, m_z=0.0, m_p=None, m_alpha=0.0,
+                        m_Fx=0.0, m_Fz=0.0, alpha1=0.0, alpha2=0.0, Fx1=0.0,
+                        Fz1=0.0, Fx2=0.0, Fz2=0.0, convergence=0.0,
+                        method="midpoint", return_cov=False,
+                        return_terms=False):
+    """A-priori standard errors of X, Y, Z by full linear propagation.
+
+    The Jacobian of :func:`intersect_stereopair` (central differences) with
+    respect to every uncertain input, combined with independent errors:
+    ``B`` (``m_B``), ``f1, f2`` (``m_f`` each), ``x1`` (``m_x``), ``z1, z2``
+    (``m_z`` each), ``x2`` (``m_x``, or through the x-parallax, see
+    ``m_p``), the rolls (``m_alpha`` each), ``Fx1, Fx2`` (``m_Fx`` each) and
+    ``Fz1, Fz2`` (``m_Fz`` each).
+
+    Parameters
+    ----------
+    x1, z1, x2, z2, base_m, f1_mm, f2_mm : array_like
+        Geometry, as in :func:`intersect_stereopair`.
+    m_B : float
+        Standard error of the base, m.
+    m_f : float
+        Standard error of each principal distance, mm.
+    m_x, m_z : float
+        Standard errors of the image coordinates, mm.
+    m_p : float or None
+        Standard error of the x-parallax ``p = x1 - x2``, mm.  ``None``: the
+        right coordinate ``x2`` is measured on its own with ``m_x``.  Given:
+        ``x2 = x1 - p`` is derived from the measured ``x1`` (``m_x``) and the
+        measured parallax (``m_p``), Blyumin's assumption.
+    m_alpha : float
+        Standard error of each roll, radians.
+    m_Fx, m_Fz : float
+        Standard errors of the corrections, mm.
+    alpha1, alpha2, Fx1, Fz1, Fx2, Fz2, convergence, method
+        As in :func:`intersect_stereopair`.
+    return_cov : bool
+        Also return the covariance matrices, shape ``(..., 3, 3)``, m^2.
+    return_terms : bool
+        Also return a dict ``source -> (m_X, m_Y, m_Z)`` of the contribution
+        of each source (``"p"`` replaces ``"x2"`` when ``m_p`` is given).
+
+    Returns
+    -------
+    m_X, m_Y, m_Z : ndarray
+        Standard errors, m (1-sigma).
+
+    Examples
+    --------
+    Depth error from the parallax alone, ``m_Y = Y^2 m_p / (B f)``:
+
+    >>> mX, mY, mZ = stereopair_accuracy(2.0, 1.0, 1.0, 1.0, 10.0, 50.0, 50.0,
+    ...                                  m_p=0.01)
+    >>> round(float(mY), 6)
+    5.0
+    """
+    geo = dict(x1=x1, z1=z1, x2=x2, z2=z2, B=base_m, f1=f1_mm, f2=f2_mm,
+               alpha1=alpha1, alpha2=alpha2, Fx1=Fx1, Fx2=Fx2, Fz1=Fz1,
+               Fz2=Fz2)
+    geo = {k: np.asarray(v, dtype=float) for k, v in geo.items()}
+    fscale = np.abs(geo["f1"]) + np.abs(geo["f2"])
+    sig = dict(B=m_B, f1=m_f, f2=m_f, x1=m_x, z1=m_z, x2=m_x, z2=m_z,
+               alpha1=m_alpha, alpha2=m_alpha, Fx1=m_Fx, Fx2=m_Fx, Fz1=m_Fz,
+               Fz2=m_Fz)
+    parallax = m_p is not None
+    if parallax:
+        sig["p"] = m_p
+        del sig["x2"]
+
+    def run(g):
+        x2v = g["x1"] - g["p"] if parallax else g["x2"]
+        return np.stack(intersect_stereopair(
+            g["x1"], g["z1"], x2v, g["z2"], g["B"], g["f1"], g["f2"],
+            alpha1=g["alpha1"], alpha2=g["alpha2"], Fx1=g["Fx1"], Fz1=g["Fz1"],
+            Fx2=g["Fx2"], Fz2=g["Fz2"], convergence=convergence,
+            method=method), axis=-1)
+
+    if parallax:
+        geo["p"] = geo["x1"] - geo.pop("x2")
+    cov = 0.0
+    terms = {}
+    for name, s in sig.items():
+        if np.all(np.asarray(s) == 0) and not return_terms:
+            continue
+        if name == "B":
+            h = 1e-6 * np.abs(geo["B"])
+        elif name.startswith("alpha"):
+            h = np.full_like(fscale, 1e-6)
+        else:
+            h = 1e-7 * fscale
+        gp = dict(geo)
+        gm = dict(geo)
+        gp[name] = geo[name] + h
+        gm[name] = geo[name] - h
+        J = (run(gp) - run(gm)) / (2 * h)[..., None] * s
+        terms[name] = tuple(np.abs(J[..., i]) for i in range(3))
+        cov = cov + J[..., :, None] * J[..., None, :]
+    if np.isscalar(cov) or np.ndim(cov) == 0:
+        shape = np.broadcast_shapes(*(np.shape(v) for v in geo.values()))
+        cov = np.zeros(shape + (3, 3))
+    m = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
+    out = (m[..., 0], m[..., 1], m[..., 2])
+    if return_cov:
+        out = out + (cov,)
+    if return_terms:
+        out = out + (terms,)
+    return out
+
+
+def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
+                               m_x=0.0, m_z=0.0, m_p=None, m_alpha=0.0,
+                               m_Fx=0.0, m_Fz=0.0, form="full",
+                               return_terms=False):
+    """Blyumin's accuracy formulas (3)-(5) and (7), re-derived analytically.
+
+    Linear propagation through the N-form (``method="left"``) at the normal
+    case of the print: ``alpha = 0``, ``F = 0``, ``f1 = f2 = f``,
+    ``z1 = z2 = z``, the corrections to first order (``Y' = f``).  With
+    ``p = x1 - x2``, ``N = Y / f = B / p`` (image scale, m/mm) and
+    ``m_p`` given (x2 derived from x1 and p)::
+
+        m_X^2 = (X m_B / B)^2 + 2 (N x1 x2 m_f / (f p))^2 + (N m_x)^2
+                + (N x1 m_p / p)^2 + (N z m_alpha / p)^2 (x1^2 + x2^2)
+                + (N m_Fx / p)^2 (x1^2 + x2^2)
+        m_Y^2 = (Y m_B / B)^2 + (N m_f / p)^2 (x1^2 + x2^2) + (N f m_p / p)^2
+                + 2 (N f z m_alpha / p)^2 + 2 (N f m_Fx / p)^2
+        m_Z^2 = (Z m_B / B)^2 + 2 (N z x2 m_f / (f p))^2 + (N m_z)^2
+                + (N z m_p / p)^2 + N^2 m_alpha^2 ((z^2/p + x1)^2 + z^4/p^2)
+                + 2 (N z m_Fx / p)^2 + (N m_Fz)^2
+
+    With ``m_p=None`` (x2 measured on its own with ``m_x``) the ``m_x`` and
+    ``m_p`` terms become ``(N m_x / p)^2 (x1^2 + x2^2)``,
+    ``2 (N f m_x / p)^2`` and ``2 (N z m_x / p)^2``.
+
+    Parameters
+    ----------
+    x1, z1, x2 : array_like
+        Image coordinates, mm (``z1`` is the common ``z``).
+    base_m : array_like
+        Base, m.
+    f_mm : array_like
+        Principal distance (both cameras), mm.
+    m_B, m_f, m_x, m_z, m_p, m_alpha, m_Fx, m_Fz : float
+        As in :func:`stereopair_accuracy`.
+    form : {"full", "simplified", "printed"}
+        ``"full"``: all the terms above (re-derived (3)-(5)).
+        ``"simplified"``: re-derived (7), the terms in ``m_x, m_z, m_p,
+        m_Fx, m_Fz`` only (``m_B, m_f, m_alpha`` ignored).
+        ``"printed"``: the printed practical form of (7),
+        ``m_X = N sqrt(m_x^2 + x^2 m_p^2/p^2 + 5 m_Fx^2)``,
+        ``m_Y = N f sqrt((m_p^2 + 2 m_Fx^2)/p^2)``,
+        ``m_Z = N sqrt(m_z^2 + z^2 (m_p^2 + 2 m_Fx^2)/p^2 + m_Fz^2)``, with
+        its constant 5 (it stands for ``(x1^2 + x2^2)/p^2`` of the author's
+        one-point case ``x1 = 2p``, ``x2 = p``); needs ``m_p``.
+    return_terms : bool
+        Also return a dict ``source -> (m_X, m_Y, m_Z)``.
+
+    Returns
+    -------
+    m_X, m_Y, m_Z : ndarray
+        Standard errors, m.
+
+    Examples
+    --------
+    >>> mX, mY, mZ = stereopair_accuracy_normal(2.0, 1.0, 1.0, 10.0, 50.0,
+    ...                                         m_p=0.01, form="simplified")
+    >>> round(float(mY), 6)
+    5.0
+    """
+    x1 = np.asarray(x1, dtype=float)
+    z = np.asarray(z1, dtype=float)
+    x2 = np.asarray(x2, dtype=float)
+    B = np.asarray(base_m, dtype=float)
+    f = np.asarray(f_mm, dtype=float)
+    p = x1 - x2
+    N = B / p
+    Y = N * f
+    q = x1 * x1 + x2 * x2
+    zero = 0.0 * N
+    if form == "printed":
+        if m_p is None:
+            raise ValueError("form='printed' needs m_p (the printed form "
+                             "measures the x-parallax)")
+        t = {"x": (N * m_x, zero, zero),
+             "p": (N * x1 * m_p / p, N * f * m_p / p, N * z * m_p / p),
+             "Fx": (N * math.sqrt(5.0) * m_Fx, N * f * math.sqrt(2.0) * m_Fx / p,
+                    N * z * math.sqrt(2.0) * m_Fx / p),
+             "z": (zero, zero, N * m_z),
+             "Fz": (zero, zero, N * m_Fz)}
+    elif form in ("full", "simplified"):
+        t = {}
+        if m_p is None:
+            t["x"] = (N * m_x * np.sqrt(q) / np.abs(p),
+                      N * f * m_x * math.sqrt(2.0) / np.abs(p),
+                      N * np.abs(z) * m_x * math.sqrt(2.0) / np.abs(p))
+        else:
+            t["x"] = (N * m_x, zero, zero)
+            t["p"] = (N * np.abs(x1) * m_p / np.abs(p), N * f * m_p / np.abs(p),
+                      N * np.abs(z) * m_p / np.abs(p))
+        t["z"] = (zero, zero, N * m_z)
+        t["Fx"] = (N * m_Fx * np.sqrt(q) / np.abs(p),
+                   N * f * m_Fx * math.sqrt(2.0) / np.abs(p),
+                   N * np.abs(z) * m_Fx * math.sqrt(2.0) / np.abs(p))
+        t["Fz"] = (zero, zero, N * m_Fz)
+        if form == "full":
+            X, Z = N * x1, N * z
+            t["B"] = (np.abs(X) * m_B / B, Y * m_B / B, np.abs(Z) * m_B / B)
+            t["f"] = (math.sqrt(2.0) * N * np.abs(x1 * x2) * m_f / (f * np.abs(p)),
+                      N * m_f * np.sqrt(q) / np.abs(p),
+                      math.sqrt(2.0) * N * np.abs(z * x2) * m_f / (f * np.abs(p)))
+            t["alpha"] = (N * np.abs(z) * m_alpha * np.sqrt(q) / np.abs(p),
+                          math.sqrt(2.0) * N * f * np.abs(z) * m_alpha / np.abs(p),
+                          N * m_alpha * np.sqrt((z * z / p + x1) ** 2
+                                                + (z * z / p) ** 2))
+    else:
+        raise ValueError(f"form must be 'full', 'simplified' or 'printed', "
+                         f"not {form!r}")
+    t = {k: tuple(np.abs(np.broadcast_to(c, N.shape)) for c in v)
+         for k, v in t.items()}
+    m = [np.sqrt(sum(v[i] ** 2 for v in t.values())) for i in range(3)]
+    out = tuple(m)
+    return out + (t,) if return_terms else out
+
+
+# -- georeferencing -----------------------------------------------------------
+
+def stereo_to_map(X, Y, Z, station_E, station_N, station_H, base_azimuth_deg,
+                  *, instrument_height_m=0.0, convergence=0.0):
+    """Map coordinates of points given in the base (left-camera) frame.
+
+    The frame's origin is the left projection centre, above the left station
+    ``(station_E, station_N, station_H)`` by the instrument height.  ``X``
+    points along the base at the grid azimuth ``base_azimuth_deg``; ``Y``
+    (the optical axis of the normal case) is horizontal, perpendicular to the
+    base, to the left of ``X`` seen from above (azimuth ``base - 90 deg``),
+    turned by ``convergence`` toward the right station when the coordinates
+    refer to the left camera's own axis (keep 0 for the output of
+    :func:`intersect_stereopair`, which is in the base frame for any
+    convergence).
+
+    Parameters
+    ----------
+    X, Y, Z : array_like
+        Coordinates in the frame, m.
+    station_E, station_N, station_H : array_like
+        Map coordinates and height of the left station mark, m.
+    base_azimuth_deg : array_like
+        Grid azimuth of the base, left station toward right, degrees clockwise
+        from grid north.
+    instrument_height_m : array_like
+        Height of the projection centre above the station mark, m.
+    convergence : array_like
+        Turn of the frame's Y axis from the base normal toward the right
+        station, radians.
+
+    Returns
+    -------
+    E, N, H : ndarray
+        Map coordinates, m.
+
+    Examples
+    --------
+    Base pointing east: Y is north.
+
+    >>> E, N, H = stereo_to_map(1.0, 100.0, 2.0, 500.0, 1000.0, 50.0, 90.0,
+    ...                         instrument_height_m=1.5)
+    >>> [round(float(v), 9) for v in (E, N, H)]
+    [501.0, 1100.0, 53.5]
+    """
+    ax = np.radians(base_azimuth_deg) + np.asarray(convergence, dtype=float)
+    X = np.asarray(X, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    # unit vectors (E, N): X at azimuth ax, Y at azimuth ax - 90 deg
+    E = station_E + X * np.sin(ax) - Y * np.cos(ax)
+    N = station_N + X * np.cos(ax) + Y * np.sin(ax)
+    H = station_H + instrument_height_m + np.asarray(Z, dtype=float)
+    return E, N, H
+
+
+# -- table --------------------------------------------------------------------
+
+_ORIENTATION_KEYS = ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2",
+                     "convergence", "x01_mm", "z01_mm", "x02_mm", "z02_mm",
+                     "method")
+
+
+def _table_error(message, file, row=None, column=None):
+    # TODO: raise profileshift.errors.SurveyError(message, file=, row=,
+    # column=) once core/errors.py exists (another engineer is writing it).
+    where = [str(file)]
+    if row is not None:
+        where.append(f"row {row}")
+    if column is not None:
+        where.append(f"column {column!r}")
+    return ValueError(f"{', '.join(where)}: {message}")
+
+
+@dataclass(frozen=True)
+class StereopairTable:
+    """A stereopair measurement table with its configuration.
+
+    Attributes
+    ----------
+    ids : list of str
+        Point ids.
+    x1_mm, z1_mm, x2_mm, z2_mm : ndarray
+        Image coordinates, mm (``x2_mm`` is ``x1_mm - p_mm`` where only the
+        parallax was given).
+    p_mm : ndarray or None
+        Measured x-parallax, mm (NaN where not given), or None without the
+        column.
+    config : dict
+        ``base_m``, ``f1_mm``, ``f2_mm`` and orientation keywords of
+        :func:`intersect_stereopair`.
+    """
+
+    ids: list
+    x1_mm: np.ndarray
+    z1_mm: np.ndarray
+    x2_mm: np.ndarray
+    z2_mm: np.ndarray
+    p_mm: object = None
+    config: dict = field(default_factory=dict)
+
+    def intersect(self, **overrides):
+        """:func:`intersect_stereopair` of all rows with the table's config."""
+        cfg = {**self.config, **overrides}
+        missing = [k for k in ("base_m", "f1_mm", "f2_mm") if cfg.get(k) is None]
+        if missing:
+            raise ValueError(f"stereopair table: missing configuration "
+                             f"{', '.join(missing)}")
+        base, f1, f2 = cfg.pop("base_m"), cfg.pop("f1_mm"), cfg.pop("f2_mm")
+        return intersect_stereopair(self.x1_mm, self.z1_mm, self.x2_mm,
+                                    self.z2_mm, base, f1, f2, **cfg)
+
+
+def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
+                          p_tolerance_mm=0.001, delimiter=",", **orientation):
+    """Read a stereopair measurement table (CSV).
+
+    Columns ``id, x1_mm, z1_mm, x2_mm, z2_mm`` and optionally ``p_mm`` (the
+    x-parallax ``x1 - x2``); other columns are ignored.  ``x2_mm`` may be
+    empty where ``p_mm`` is given; where both are given they must agree
+    within ``p_tolerance_mm``.  The configuration (base, focal lengths,
+    orientation) comes as keyword arguments and is kept with the table.
+
+    Parameters
+    ----------
+    path : str or path-like
+        CSV file (UTF-8, header row, ``.`` decimal point).
+    base_m, f1_mm, f2_mm : float, optional
+        Base (m) and principal distances (mm); ``f2_mm`` defaults to
+        ``f1_mm``.
+    p_tolerance_mm : float
+        Allowed ``|x1 - x2 - p|`` where both are given, mm.
+    delimiter : str
+        Field separator.
+    **orientation
+        Keywords of :func:`intersect_stereopair` (``alpha1``, ``Fx1``, ...,
+        ``convergence``, ``method``).
+
+    Returns
+    -------
+    StereopairTable
+
+    Raises
+    ------
+    ValueError
+        On bad input, naming the file, the row (1-based, the header is row 1)
+        and the column.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.mkdtemp(); fn = os.path.join(d, "pair.csv")
+    >>> _ = open(fn, "w").write("id,x1_mm,z1_mm,x2_mm,z2_mm\\nA,2,1,1,1\\n")
+    >>> t = read_stereopair_table(fn, base_m=10.0, f1_mm=50.0)
+    >>> [round(float(v[0]), 9) for v in t.intersect()]
+    [20.0, 500.0, 10.0]
+    """
+    unknown = sorted(set(orientation) - set(_ORIENTATION_KEYS))
+    if unknown:
+        raise TypeError(f"read_stereopair_table: unknown keyword(s) "
+                        f"{', '.join(unknown)}")
+    if f2_mm is None:
+        f2_mm = f1_mm
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = list(csv.reader(fh, delimiter=delimiter))
+    except OSError as exc:
+        raise _table_error(f"cannot read the file ({exc.strerror})", path) from exc
+    except UnicodeDecodeError as exc:
+        raise _table_error("is not UTF-8 text", path) from exc
+    if not rows or not any(c.strip() for c in rows[0]):
+        raise _table_error("empty file; expected a header row with id, x1_mm, "
+                           "z1_mm, x2_mm, z2_mm", path, row=1)
+    header = [c.strip() for c in rows[0]]
+    for name in header:
+        if name and header.count(name) > 1:
+            raise _table_error("duplicate column", path, row=1, column=name)
+    required = ("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm")
+    for name in required:
+        if name not in header:
+            raise _table_error("missing column; expected id, x1_mm, z1_mm, "
+                               "x2_mm, z2_mm (optional p_mm)", path, row=1,
+                               column=name)
+    col = {name: header.index(name) for name in header if name}
+    has_p = "p_mm" in col
+    ids, seen = [], {}
+    vals = {k: [] for k in ("x1_mm", "z1_mm", "x2_mm", "z2_mm", "p_mm")}
+
+    def number(text, rownum, name, allow_empty=False):
+        text = text.strip()
+        if not text:
+            if allow_empty:
+                return math.nan
+            raise _table_error("empty; expected a number (mm)", path, rownum, name)
+        try:
+            v = float(text)
+        except ValueError:
+            raise _table_error(f"{text!r} is not a number; expected mm with a "
+                               f"'.' decimal point", path, rownum, name) from None
+        if not math.isfinite(v):
+            raise _table_error(f"{text!r}; expected a finite number", path,
+                               rownum, name)
+        return v
+
+    for rownum, row in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in row):
+            continue
+        if len(row) > len(header):
+            raise _table_error(f"{len(row)} fields, the header has "
+                               f"{len(header)}", path, rownum)
+        row = row + [""] * (len(header) - len(row))
+        pid = row[col["id"]].strip()
+        if not pid:
+            raise _table_error("empty; expected a point id", path, rownum, "id")
+        if pid in seen:
+            raise _table_error(f"duplicate id {pid!r} (first in row "
+                               f"{seen[pid]})", path, rownum, "id")
+        seen[pid] = rownum
+        x1 = number(row[col["x1_mm"]], rownum, "x1_mm")
+        z1 = number(row[col["z1_mm"]], rownum, "z1_mm")
+        p = number(row[col["p_mm"]], rownum, "p_mm", True) if has_p else math.nan
+        x2 = number(row[col["x2_mm"]], rownum, "x2_mm", allow_empty=has_p)
+        z2 = number(row[col["z2_mm"]], rownum, "z2_mm")
+        if math.isnan(x2):
+            if math.isnan(p):
+                raise _table_error("x2_mm and p_mm both empty; expected one of "
+                                   "them", path, rownum, "x2_mm")
+            x2 = x1 - p
+        elif not math.isnan(p) and abs(x1 - x2 - p) > p_tolerance_mm:
+            raise _table_error(f"p_mm = {p} disagrees with x1_mm - x2_mm = "
+                               f"{x1 - x2:.6g} by more than {p_tolerance_mm} mm",
+                               path, rownum, "p_mm")
+        ids.append(pid)
+        for k, v in zip(vals, (x1, z1, x2, z2, p)):
+            vals[k].append(v)
+    if not ids:
+        raise _table_error("no data rows", path, row=2)
+    arr = {k: np.asarray(v, dtype=float) for k, v in vals.items()}
+    config = {"base_m": base_m, "f1_mm": f1_mm, "f2_mm": f2_mm, **orientation}
+    return StereopairTable(ids, arr["x1_mm"], arr["z1_mm"], arr["x2_mm"],
+                           arr["z2_mm"], arr["p_mm"] if has_p else None, config)
