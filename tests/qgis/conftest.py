@@ -1,0 +1,143 @@
+"""Fixtures of the QGIS plugin suite (run with Debian's /usr/bin/python3).
+
+The plugin is tested as users get it: the zip that tools/build_plugin_zip.py
+builds is unpacked into the ``python/plugins`` folder of a temporary QGIS
+profile, enabled there, and loaded through ``qgis.utils`` as QGIS desktop does
+(``plugin_paths``, ``loadPlugin``, ``startPlugin``).  QGIS finds that profile
+through ``QGIS_CUSTOM_CONFIG_PATH`` (``<config>/profiles/default``), both in
+this process and in ``qgis_process``.
+
+Fixtures for algorithm tests (session-scoped):
+
+``qgis_app``        the QgsApplication (headless, Processing initialised)
+``qgis_profile``    plugin_harness.QgisProfile: ``config_dir``,
+                    ``profile_dir``, ``plugins_dir``, ``plugin_dir``
+``plugin_zip``      Path of the built zip
+``plugin``          the ProfileShiftPlugin object QGIS keeps (started)
+``plugin_package``  the imported plugin package (``profileshift_qgis``); the
+                    core it carries is ``plugin_package.core``
+``provider``        the registered ProfileShiftProvider
+``run_algorithm``   run_algorithm("name" or "profileshift:name", {params},
+                    context=None, feedback=None) -> processing.run's results
+                    dict (raises QgsProcessingException on failure)
+``qgis_process``    qgis_process("run", "profileshift:name", "--", "A=1",
+                    config_dir=None, timeout=300, check=True)
+                    -> CompletedProcess (text) of the real qgis_process on the
+                    temporary profile; check=True fails the test on exit != 0
+"""
+
+import importlib
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from plugin_harness import PLUGIN_NAME, PROVIDER_ID, build_zip, make_profile, run_qgis_process
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+if not os.environ.get("XDG_RUNTIME_DIR"):
+    os.environ["XDG_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="profileshift-xdg-")
+
+
+@pytest.fixture(scope="session")
+def plugin_zip(tmp_path_factory):
+    return build_zip(tmp_path_factory.mktemp("dist"))
+
+
+@pytest.fixture(scope="session")
+def qgis_profile(tmp_path_factory, plugin_zip):
+    return make_profile(tmp_path_factory.mktemp("qgis-config"), plugin_zip)
+
+
+@pytest.fixture(scope="session")
+def qgis_app(qgis_profile):
+    # Set before QgsApplication exists: it fixes the profile folder.
+    os.environ["QGIS_CUSTOM_CONFIG_PATH"] = str(qgis_profile.config_dir)
+    from qgis.core import QgsApplication
+
+    app = QgsApplication([], False)
+    app.initQgis()
+    assert Path(QgsApplication.qgisSettingsDirPath()).resolve() == qgis_profile.profile_dir.resolve()
+    sys.path.append(os.path.join(QgsApplication.pkgDataPath(), "python", "plugins"))
+    from processing.core.Processing import Processing
+
+    Processing.initialize()
+    yield app
+    Processing.deinitialize()
+    app.exitQgis()
+
+
+def _start_plugin(name):
+    """Import and start a plugin found on qgis.utils.plugin_paths as QGIS
+    desktop does (classFactory, then initGui).  qgis.utils only logs a
+    failure, so redo the failing step to show its traceback."""
+    import qgis.utils
+
+    qgis.utils.updateAvailablePlugins()
+    assert name in qgis.utils.available_plugins, qgis.utils.available_plugins
+    if not qgis.utils.loadPlugin(name):
+        importlib.import_module(name)
+        pytest.fail("qgis.utils.loadPlugin(%r) failed" % name)
+    if not qgis.utils.startPlugin(name):
+        # startPlugin dropped the plugin's modules: import it afresh.
+        importlib.import_module(name).classFactory(None).initGui()
+        pytest.fail("qgis.utils.startPlugin(%r) failed" % name)
+    return qgis.utils.plugins[name]
+
+
+@pytest.fixture(scope="session")
+def plugin(qgis_app, qgis_profile):
+    import qgis.utils
+
+    plugins_dir = str(qgis_profile.plugins_dir)
+    # What QGIS does at start-up with the profile's plugin folder.
+    qgis.utils.plugin_paths.insert(0, plugins_dir)
+    sys.path.insert(0, plugins_dir)
+    started = _start_plugin(PLUGIN_NAME)
+    yield started
+    assert qgis.utils.unloadPlugin(PLUGIN_NAME)
+    qgis.utils.plugin_paths.remove(plugins_dir)
+    sys.path.remove(plugins_dir)
+
+
+@pytest.fixture(scope="session")
+def plugin_package(plugin):
+    return sys.modules[PLUGIN_NAME]
+
+
+@pytest.fixture(scope="session")
+def provider(plugin):
+    from qgis.core import QgsApplication
+
+    registered = QgsApplication.processingRegistry().providerById(PROVIDER_ID)
+    assert registered is not None, "provider %r not registered" % PROVIDER_ID
+    return registered
+
+
+@pytest.fixture(scope="session")
+def run_algorithm(provider):
+    import processing
+
+    def run(algorithm, parameters, context=None, feedback=None):
+        """processing.run on one of our algorithms (context and feedback
+        default to Processing's own, as in the Python console)."""
+        algorithm_id = algorithm if ":" in algorithm else "%s:%s" % (PROVIDER_ID, algorithm)
+        return processing.run(algorithm_id, parameters, context=context, feedback=feedback)
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def qgis_process(qgis_profile):
+    def run(*args, config_dir=None, timeout=300, check=True):
+        result = run_qgis_process(args, config_dir or qgis_profile.config_dir, timeout=timeout)
+        if check and result.returncode != 0:
+            pytest.fail(
+                "qgis_process %s exited %d\nstdout:\n%s\nstderr:\n%s"
+                % (" ".join(map(str, args)), result.returncode, result.stdout, result.stderr)
+            )
+        return result
+
+    return run
