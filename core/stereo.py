@@ -47,11 +47,14 @@ Orientation of one camera, applied in this order to the measured coordinates:
 All functions are vectorised: array arguments broadcast against each other.
 """
 
-import csv
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .errors import SurveyError
+from .frames import alignment2map
+from .tables import read_csv_table
 
 __all__ = [
     "orientation_corrections",
@@ -559,23 +562,24 @@ def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
 # -- georeferencing -----------------------------------------------------------
 
 def stereo_to_map(X, Y, Z, station_E, station_N, station_H, base_azimuth_deg,
-                  *, instrument_height_m=0.0, convergence=0.0):
+                  *, instrument_height_m=0.0, convergence=0.0, grid_scale=1.0):
     """Map coordinates of points given in the base (left-camera) frame.
 
     The frame's origin is the left projection centre, above the left station
     ``(station_E, station_N, station_H)`` by the instrument height.  ``X``
     points along the base at the grid azimuth ``base_azimuth_deg``; ``Y``
     (the optical axis of the normal case) is horizontal, perpendicular to the
-    base, to the left of ``X`` seen from above (azimuth ``base - 90 deg``),
-    turned by ``convergence`` toward the right station when the coordinates
-    refer to the left camera's own axis (keep 0 for the output of
+    base, with ``X`` to its right (azimuth ``base - 90 deg``), turned by
+    ``convergence`` toward the right station when the coordinates refer to
+    the left camera's own axis (keep 0 for the output of
     :func:`intersect_stereopair`, which is in the base frame for any
-    convergence).
+    convergence).  The frame is then an alignment frame (across = X,
+    along = Y) and :func:`profileshift.frames.alignment2map` places it.
 
     Parameters
     ----------
     X, Y, Z : array_like
-        Coordinates in the frame, m.
+        Coordinates in the frame, ground metres.
     station_E, station_N, station_H : array_like
         Map coordinates and height of the left station mark, m.
     base_azimuth_deg : array_like
@@ -586,6 +590,8 @@ def stereo_to_map(X, Y, Z, station_E, station_N, station_H, base_azimuth_deg,
     convergence : array_like
         Turn of the frame's Y axis from the base normal toward the right
         station, radians.
+    grid_scale : array_like
+        Grid scale factor (grid distance = k * ground distance).
 
     Returns
     -------
@@ -601,14 +607,12 @@ def stereo_to_map(X, Y, Z, station_E, station_N, station_H, base_azimuth_deg,
     >>> [round(float(v), 9) for v in (E, N, H)]
     [501.0, 1100.0, 53.5]
     """
-    ax = np.radians(base_azimuth_deg) + np.asarray(convergence, dtype=float)
-    X = np.asarray(X, dtype=float)
-    Y = np.asarray(Y, dtype=float)
-    # unit vectors (E, N): X at azimuth ax, Y at azimuth ax - 90 deg
-    E = station_E + X * np.sin(ax) - Y * np.cos(ax)
-    N = station_N + X * np.cos(ax) + Y * np.sin(ax)
-    H = station_H + instrument_height_m + np.asarray(Z, dtype=float)
-    return E, N, H
+    axis_az = (np.asarray(base_azimuth_deg, dtype=float) - 90.0
+               + np.degrees(convergence))
+    return alignment2map(np.asarray(X, dtype=float), np.asarray(Y, dtype=float),
+                         np.asarray(Z, dtype=float), station_E, station_N,
+                         np.asarray(station_H, dtype=float) + instrument_height_m,
+                         axis_az, grid_scale)
 
 
 # -- table --------------------------------------------------------------------
@@ -616,17 +620,6 @@ def stereo_to_map(X, Y, Z, station_E, station_N, station_H, base_azimuth_deg,
 _ORIENTATION_KEYS = ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2",
                      "convergence", "x01_mm", "z01_mm", "x02_mm", "z02_mm",
                      "method")
-
-
-def _table_error(message, file, row=None, column=None):
-    # TODO: raise profileshift.errors.SurveyError(message, file=, row=,
-    # column=) once core/errors.py exists (another engineer is writing it).
-    where = [str(file)]
-    if row is not None:
-        where.append(f"row {row}")
-    if column is not None:
-        where.append(f"column {column!r}")
-    return ValueError(f"{', '.join(where)}: {message}")
 
 
 @dataclass(frozen=True)
@@ -661,18 +654,19 @@ class StereopairTable:
         cfg = {**self.config, **overrides}
         missing = [k for k in ("base_m", "f1_mm", "f2_mm") if cfg.get(k) is None]
         if missing:
-            raise ValueError(f"stereopair table: missing configuration "
-                             f"{', '.join(missing)}")
+            raise SurveyError(f"missing configuration {', '.join(missing)} "
+                              f"(keywords of read_stereopair_table)")
         base, f1, f2 = cfg.pop("base_m"), cfg.pop("f1_mm"), cfg.pop("f2_mm")
         return intersect_stereopair(self.x1_mm, self.z1_mm, self.x2_mm,
                                     self.z2_mm, base, f1, f2, **cfg)
 
 
 def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
-                          p_tolerance_mm=0.001, delimiter=",", **orientation):
+                          p_tolerance_mm=0.001, **orientation):
     """Read a stereopair measurement table (CSV).
 
-    Columns ``id, x1_mm, z1_mm, x2_mm, z2_mm`` and optionally ``p_mm`` (the
+    Read with :func:`profileshift.tables.read_csv_table` (UTF-8, comma
+    separated, header row = row 1).  Columns ``id, x1_mm, z1_mm, x2_mm, z2_mm`` and optionally ``p_mm`` (the
     x-parallax ``x1 - x2``); other columns are ignored.  ``x2_mm`` may be
     empty where ``p_mm`` is given; where both are given they must agree
     within ``p_tolerance_mm``.  The configuration (base, focal lengths,
@@ -687,8 +681,6 @@ def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
         ``f1_mm``.
     p_tolerance_mm : float
         Allowed ``|x1 - x2 - p|`` where both are given, mm.
-    delimiter : str
-        Field separator.
     **orientation
         Keywords of :func:`intersect_stereopair` (``alpha1``, ``Fx1``, ...,
         ``convergence``, ``method``).
@@ -699,7 +691,7 @@ def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
 
     Raises
     ------
-    ValueError
+    profileshift.errors.SurveyError
         On bad input, naming the file, the row (1-based, the header is row 1)
         and the column.
 
@@ -718,81 +710,34 @@ def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
                         f"{', '.join(unknown)}")
     if f2_mm is None:
         f2_mm = f1_mm
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(csv.reader(fh, delimiter=delimiter))
-    except OSError as exc:
-        raise _table_error(f"cannot read the file ({exc.strerror})", path) from exc
-    except UnicodeDecodeError as exc:
-        raise _table_error("is not UTF-8 text", path) from exc
-    if not rows or not any(c.strip() for c in rows[0]):
-        raise _table_error("empty file; expected a header row with id, x1_mm, "
-                           "z1_mm, x2_mm, z2_mm", path, row=1)
-    header = [c.strip() for c in rows[0]]
-    for name in header:
-        if name and header.count(name) > 1:
-            raise _table_error("duplicate column", path, row=1, column=name)
-    required = ("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm")
-    for name in required:
-        if name not in header:
-            raise _table_error("missing column; expected id, x1_mm, z1_mm, "
-                               "x2_mm, z2_mm (optional p_mm)", path, row=1,
-                               column=name)
-    col = {name: header.index(name) for name in header if name}
-    has_p = "p_mm" in col
-    ids, seen = [], {}
-    vals = {k: [] for k in ("x1_mm", "z1_mm", "x2_mm", "z2_mm", "p_mm")}
-
-    def number(text, rownum, name, allow_empty=False):
-        text = text.strip()
-        if not text:
-            if allow_empty:
-                return math.nan
-            raise _table_error("empty; expected a number (mm)", path, rownum, name)
-        try:
-            v = float(text)
-        except ValueError:
-            raise _table_error(f"{text!r} is not a number; expected mm with a "
-                               f"'.' decimal point", path, rownum, name) from None
-        if not math.isfinite(v):
-            raise _table_error(f"{text!r}; expected a finite number", path,
-                               rownum, name)
-        return v
-
-    for rownum, row in enumerate(rows[1:], start=2):
-        if not any(c.strip() for c in row):
-            continue
-        if len(row) > len(header):
-            raise _table_error(f"{len(row)} fields, the header has "
-                               f"{len(header)}", path, rownum)
-        row = row + [""] * (len(header) - len(row))
-        pid = row[col["id"]].strip()
-        if not pid:
-            raise _table_error("empty; expected a point id", path, rownum, "id")
-        if pid in seen:
-            raise _table_error(f"duplicate id {pid!r} (first in row "
-                               f"{seen[pid]})", path, rownum, "id")
-        seen[pid] = rownum
-        x1 = number(row[col["x1_mm"]], rownum, "x1_mm")
-        z1 = number(row[col["z1_mm"]], rownum, "z1_mm")
-        p = number(row[col["p_mm"]], rownum, "p_mm", True) if has_p else math.nan
-        x2 = number(row[col["x2_mm"]], rownum, "x2_mm", allow_empty=has_p)
-        z2 = number(row[col["z2_mm"]], rownum, "z2_mm")
-        if math.isnan(x2):
-            if math.isnan(p):
-                raise _table_error("x2_mm and p_mm both empty; expected one of "
-                                   "them", path, rownum, "x2_mm")
-            x2 = x1 - p
-        elif not math.isnan(p) and abs(x1 - x2 - p) > p_tolerance_mm:
-            raise _table_error(f"p_mm = {p} disagrees with x1_mm - x2_mm = "
-                               f"{x1 - x2:.6g} by more than {p_tolerance_mm} mm",
-                               path, rownum, "p_mm")
-        ids.append(pid)
-        for k, v in zip(vals, (x1, z1, x2, z2, p)):
-            vals[k].append(v)
-    if not ids:
-        raise _table_error("no data rows", path, row=2)
-    arr = {k: np.asarray(v, dtype=float) for k, v in vals.items()}
+    t = read_csv_table(path)
+    t.require("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm")
+    if not len(t):
+        raise SurveyError("no data rows; expected one row per point", t.name, 2)
+    ids = t.strings("id")
+    first = {}
+    for i, pid in enumerate(ids):
+        if pid in first:
+            raise t.error(f"duplicate id {pid!r} (first at row "
+                          f"{t.row_numbers[first[pid]]})", i, "id")
+        first[pid] = i
+    has_p = t.has("p_mm")
+    x1 = t.floats("x1_mm")
+    z1 = t.floats("z1_mm")
+    z2 = t.floats("z2_mm")
+    x2 = t.floats("x2_mm", allow_empty=has_p)
+    p = t.floats("p_mm", allow_empty=True) if has_p else None
+    if has_p:
+        both = np.flatnonzero(np.isnan(x2) & np.isnan(p))
+        if both.size:
+            raise t.error("x2_mm and p_mm both empty; expected one of them",
+                          both[0], "x2_mm")
+        bad = np.flatnonzero(np.abs(x1 - x2 - p) > p_tolerance_mm)
+        if bad.size:
+            i = bad[0]
+            raise t.error(f"p_mm = {p[i]:g} disagrees with x1_mm - x2_mm = "
+                          f"{x1[i] - x2[i]:.6g} by more than {p_tolerance_mm} mm",
+                          i, "p_mm")
+        x2 = np.where(np.isnan(x2), x1 - p, x2)
     config = {"base_m": base_m, "f1_mm": f1_mm, "f2_mm": f2_mm, **orientation}
-    return StereopairTable(ids, arr["x1_mm"], arr["z1_mm"], arr["x2_mm"],
-                           arr["z2_mm"], arr["p_mm"] if has_p else None, config)
+    return StereopairTable(list(ids), x1, z1, x2, z2, p, config)

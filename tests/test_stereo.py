@@ -9,6 +9,7 @@ levelled by the roll.
 import numpy as np
 import pytest
 
+from profileshift.errors import SurveyError
 from profileshift.stereo import (
     intersect_stereopair,
     intersect_stereopair_approx,
@@ -453,19 +454,22 @@ def test_read_table_and_intersect(tmp_path):
 ])
 def test_read_table_errors_name_file_row_column(tmp_path, text, row, column):
     fn = _write(tmp_path, text)
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(SurveyError) as info:
         read_stereopair_table(fn)
-    msg = str(info.value)
+    err = info.value
+    assert err.file.endswith("pair.csv") and err.row == row
+    assert err.column == column
+    msg = str(err)
     assert "pair.csv" in msg and f"row {row}" in msg
     if column is not None:
-        assert repr(column) in msg
+        assert f"column {column}" in msg
     assert "\n" not in msg
 
 
 def test_read_table_empty_and_unknown_keyword(tmp_path):
-    with pytest.raises(ValueError, match="row 1"):
+    with pytest.raises(SurveyError, match="row 1"):
         read_stereopair_table(_write(tmp_path, ""))
-    with pytest.raises(ValueError, match="no data rows"):
+    with pytest.raises(SurveyError, match="no data rows"):
         read_stereopair_table(_write(tmp_path, "id,x1_mm,z1_mm,x2_mm,z2_mm\n"))
     with pytest.raises(TypeError):
         read_stereopair_table(_write(tmp_path, "id\n"), alpha=0.1)
