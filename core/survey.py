@@ -509,9 +509,9 @@ def build_survey(data, tables, source="", meta=None):
             raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
                            where[0], "pass")
         fwd[where] = upass[val]
-    pair = np.char.add(np.char.add(p_al.astype(str), "\x00"), p_ids.astype(str)) if n else p_ids
+    pair = np.char.add(np.char.add(p_al.astype(str), "\x1f"), p_ids.astype(str)) if n else p_ids
     for val, where in _groups(pair):
-        aid, bid = val.split("\x00")
+        aid, bid = val.split("\x1f")
         if bid not in bindex:
             raise pt.error(f"benchmark '{bid}' is not in {bt.name}", where[0], "id")
         key = (al_index[aid], bindex[bid])
