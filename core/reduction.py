@@ -235,6 +235,9 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None):
         benchmark rejected, a point behind the camera, ...).
     """
     method = method or survey.method
+    if method == "adjusted":
+        from .adjustment import reduce_adjusted
+        return reduce_adjusted(survey, grid_scale=grid_scale, progress=progress)
     if method not in ("rigorous", "paper"):
         raise SurveyError(f"method must be 'rigorous' or 'paper', got {method!r}")
     tick = progress or (lambda fr: None)

@@ -118,9 +118,9 @@ class Results:
         rolename[gbm[role == ROLE_BENCHMARK]] = "benchmark"
         out["role"][:] = rolename
         out["alignment"][:] = [aids[a] if a >= 0 else "" for a in frame_a]
-        k_row = np.where(frame_a >= 0, geo.grid_scale[np.maximum(frame_a, 0)],
-                         geo.grid_scale[0] if len(geo.grid_scale) else 1.0)
-        az_row = np.where(frame_a >= 0, geo.azimuth[np.maximum(frame_a, 0)], np.nan)
+        k_all = np.append(geo.grid_scale, geo.grid_scale[0] if len(geo.grid_scale) else 1.0)
+        k_row = k_all[np.where(frame_a >= 0, frame_a, -1)]
+        az_row = np.append(geo.azimuth, np.nan)[np.where(frame_a >= 0, frame_a, -1)]
 
         # geodetic rows: stations, targets, controls (and any other benchmark with a shift)
         g = survey.geodetic
@@ -248,6 +248,7 @@ def geodetic_only_results(survey, grid_scale=1.0):
     geo = Geometry()
     geo.grid_scale = np.atleast_1d(np.asarray(grid_scale, dtype=float))
     geo.azimuth = np.zeros(0)
+    geo.shift = geo.shift_m = np.zeros((0, 3))
     z = np.zeros(0)
     e = np.zeros(0, dtype=np.int64)
     return Results.assemble(

@@ -31,7 +31,7 @@ __all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
 
 FORMATS = ("profileshift/1",)
 ROLE_TARGET, ROLE_CONTROL, ROLE_BENCHMARK = 0, 1, 2
-METHODS = ("rigorous", "paper")
+METHODS = ("rigorous", "paper")   # "adjusted" joins when core/adjustment.py exists
 
 
 @dataclass(frozen=True)
@@ -137,7 +137,7 @@ class Survey:
 
     @property
     def n_plates_max(self):
-        return max(len(p) for p in self.plates)
+        return max((len(p) for p in self.plates), default=0)
 
     def alignment_points(self, a):
         """Alignment-point indices of alignment ``a`` (target first)."""
@@ -263,7 +263,10 @@ def read_survey(path):
         raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
                          "and parallaxes", None, label="tables")
     tables, table_paths = {}, {}
+    photogrammetric = bool(data.get("alignment"))
     for key in ("benchmarks", "geodetic", "taping", "parallaxes"):
+        if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
+            continue   # a geodetic-only survey needs no taping or parallaxes
         rel = _get(meta, tables_d, key, str, "tables")
         p = os.path.normpath(os.path.join(base, rel))
         table_paths[key] = p
@@ -378,8 +381,8 @@ def build_survey(data, tables, source="", meta=None):
                            f"list ({', '.join(prof_ids)})", i, "profile")
 
     al_list = data.get("alignment", [])
-    if not isinstance(al_list, list) or not al_list:
-        raise meta.error("expected at least one [[alignment]]", None, label="alignment")
+    if not isinstance(al_list, list):
+        raise meta.error("expected [[alignment]] tables", None, label="alignment")
     alignments = []
     for j, a in enumerate(al_list):
         aid = _get(meta, a, "id", str, "alignment", j)
@@ -464,6 +467,14 @@ def build_survey(data, tables, source="", meta=None):
             if c not in have_geo:
                 raise meta.error(f"control '{c}' of {a.id} has no shift in {gt.name}",
                                  "controls", "alignment", j)
+
+    if not alignments:
+        e = np.zeros(0, dtype=np.int64)
+        z = np.zeros(0)
+        empty_p = Pointings(e, e, np.zeros(0, bool), z, z, z, z, e)
+        return Survey(name, crs, epochs, f, tuple(profiles), (), bm, geo, Taping(e, z, z),
+                      empty_p, tol, method, (), e, e, e, source=str(source),
+                      table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
 
     # ---- taping ----------------------------------------------------------
     tt = tables["taping"]
