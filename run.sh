@@ -46,11 +46,10 @@ APT_UPDATED=0
 # apt_install PKG...: install those of the packages that are not installed yet
 # (apt-get update once per run, before the first install).
 apt_install() {
-    local missing=() pkg
+    local missing=() pkg status
     for pkg in "$@"; do
-        if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed'; then
-            missing+=("$pkg")
-        fi
+        status="$(dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null || true)"
+        [ "$status" = "install ok installed" ] || missing+=("$pkg")
     done
     [ "${#missing[@]}" -eq 0 ] && return 0
     command -v apt-get >/dev/null 2>&1 || die "apt-get not found; install ${missing[*]} by hand"

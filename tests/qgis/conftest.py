@@ -26,8 +26,10 @@ Fixtures for algorithm tests (session-scoped):
                     temporary profile; check=True fails the test on exit != 0
 """
 
+import atexit
 import importlib
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -37,8 +39,9 @@ import pytest
 from plugin_harness import PLUGIN_NAME, PROVIDER_ID, build_zip, make_profile, run_qgis_process
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-if not os.environ.get("XDG_RUNTIME_DIR"):
+if not os.environ.get("XDG_RUNTIME_DIR"):  # silences Qt's warning; removed at exit
     os.environ["XDG_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="profileshift-xdg-")
+    atexit.register(shutil.rmtree, os.environ["XDG_RUNTIME_DIR"], True)
 
 
 @pytest.fixture(scope="session")
