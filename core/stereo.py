@@ -432,7 +432,7 @@ def stereopair_accuracy(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, m_B=0.0,
         J = (run(gp) - run(gm)) / (2 * h)[..., None] * s
         terms[name] = tuple(np.abs(J[..., i]) for i in range(3))
         cov = cov + J[..., :, None] * J[..., None, :]
-    if np.isscalar(cov) or np.ndim(cov) == 0:
+    if np.ndim(cov) == 0:  # every source had zero error
         shape = np.broadcast_shapes(*(np.shape(v) for v in geo.values()))
         cov = np.zeros(shape + (3, 3))
     m = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
