@@ -118,6 +118,12 @@ def geometry(survey, grid_scale=1.0):
     geo.station, geo.target = st, tg
     geo.grid_scale = k
     geo.E0, geo.N0, geo.H0 = bm.E[st], bm.N[st], bm.H[st] + h
+    short = np.flatnonzero(np.hypot(bm.E[tg] - bm.E[st], bm.N[tg] - bm.N[st]) < 1.0)
+    if short.size:
+        a = survey.alignments[short[0]]
+        raise SurveyError(f"station '{a.station}' and target '{a.target}' of {a.id} are less "
+                          "than 1 m apart in plan", survey.table_names.get("benchmarks"),
+                          int(bm.rows[tg[short[0]]]), "E_m")
     geo.azimuth = frames.grid_azimuth(bm.E[tg] - bm.E[st], bm.N[tg] - bm.N[st])
     geo.dh = np.array([a.instrument_height_change_mm for a in survey.alignments])
     geo.f = survey.focal_length_mm

@@ -413,10 +413,6 @@ def build_survey(data, tables, source="", meta=None):
         dh = _get(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
         df = _get(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
                   required=False)
-        ia, ib = bindex[st], bindex[tg]
-        if np.hypot(bm.E[ib] - bm.E[ia], bm.N[ib] - bm.N[ia]) < 1.0:
-            raise meta.error(f"station '{st}' and target '{tg}' are less than 1 m apart in "
-                             "plan", "target", "alignment", j)
         alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
     al_index = {a.id: j for j, a in enumerate(alignments)}
     for i, aid in enumerate(bm.alignment):
