@@ -1,0 +1,888 @@
+"""Many survey series: format ``profileshift/2``, cumulative shifts, velocities.
+
+A version 2 survey lists its series (epochs) and gives every table row the epoch
+it belongs to.  It is reduced by SPLITTING it into epoch pairs, each an ordinary
+version 1 survey (metadata dict + :class:`~.tables.RawTable` objects) that goes
+through :func:`.survey.build_survey` and :func:`.reduction.reduce_survey`
+unchanged:
+
+* the reference epoch against every later epoch i (*direct* pairs: the
+  cumulative shifts), and
+* the previous epoch against epoch i (*previous* pairs: the increments), where
+  the stereocomparator record holds pointings of that pair of plates (rows whose
+  ``reference_epoch`` is the previous epoch), and always for a geodetic-only
+  survey (the increments are then differences of the geodetic shifts).
+
+Where no direct pair exists for an epoch but a previous pair does, the
+cumulative shift is chained: cumulative(i-1) + increment(i-1 -> i).
+
+Per benchmark and component, :func:`trend` fits the cumulative series on time
+(decimal years) by generalised least squares: velocity (straight line) and
+acceleration (parabola, 3+ epochs) with standard errors, the a-posteriori
+variance factor and a Student t test of the velocity.  docs/epochs.md states the
+format and the statistics.
+
+Outputs are column arrays: :attr:`EpochResults.series` (one row per benchmark
+and epoch, with its ISO ``date``, for temporal layers) and
+:attr:`EpochResults.velocities` (one row per benchmark).
+"""
+
+import csv
+import datetime as _dt
+import io
+import math
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import survey as _survey
+from .errors import SurveyError
+from .tables import RawTable, read_csv_table
+
+__all__ = ["FORMAT", "EpochSurvey", "Pair", "EpochResults", "read_epoch_survey",
+           "build_epoch_survey", "reduce_epochs", "trend", "decimal_year",
+           "SERIES_COMPONENTS", "VELOCITY_COMPONENTS"]
+
+FORMAT = "profileshift/2"
+V2_TABLES = ("benchmarks", "geodetic", "taping", "parallaxes")
+PER_EPOCH_KEYS = ("instrument_height_change_mm", "focal_length_change_mm")
+VAR_FLOOR_MM2 = 1e-8          # (0.1 micrometre)^2: a zero standard error still gets a finite weight
+
+# component name -> (results column of the value, how its standard error is found)
+SERIES_COMPONENTS = {
+    "dE": ("dE_mm", "cov_EE"), "dN": ("dN_mm", "cov_NN"), "dH": ("dH_mm", "m_dH_mm"),
+    "dX": ("dX_mm", "mp_dX_mm"), "d_along": ("d_along_mm", "m_along_mm"),
+    "dZ": ("dZ_mm", "mp_dZ_mm"),
+    "d_across_common": ("d_across_common_mm", "common_across"),
+    "d_along_common": ("d_along_common_mm", "common_along"),
+}
+VELOCITY_COMPONENTS = ("dE", "dN", "dH", "d_across_common", "d_along_common")
+_VNAME = {"dE": "E", "dN": "N", "dH": "H", "d_across_common": "across_common",
+          "d_along_common": "along_common", "dX": "X", "d_along": "along", "dZ": "Z"}
+
+
+# ---------------------------------------------------------------------------
+# the survey
+
+@dataclass
+class Pair:
+    """One epoch pair, reduced as a version 1 survey."""
+    reference: str            # epoch id of the reference plates / shifts
+    current: str
+    kind: str                 # "direct" (survey reference -> current) or "previous"
+    survey: object            # survey.Survey
+
+
+@dataclass
+class EpochSurvey:
+    """A validated ``profileshift/2`` survey, split into epoch pairs.
+
+    ``epochs`` are ``(id, ISO date)`` in date order; ``reference`` is the id of
+    the reference epoch; ``pairs`` the buildable pairs; ``ref_sigma`` maps a
+    benchmark id to the standard errors ``(plan, height)`` of its reference
+    epoch (from geodetic rows of the reference epoch, see docs/epochs.md).
+    """
+    name: str
+    crs: str
+    epochs: tuple
+    reference: str
+    pairs: list
+    benchmarks: object        # survey.Benchmarks of the reference epoch
+    profiles: tuple
+    source: str = ""
+    ref_sigma: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+    table_paths: dict = field(default_factory=dict)
+
+    @property
+    def dates(self):
+        return {e: d for e, d in self.epochs}
+
+    def pair(self, reference, current):
+        for p in self.pairs:
+            if p.reference == reference and p.current == current:
+                return p
+        return None
+
+
+def decimal_year(iso):
+    """Decimal year of ISO date(s): year + elapsed days / days in that year."""
+    def one(s):
+        d = _dt.date.fromisoformat(str(s)[:10])
+        y0 = _dt.date(d.year, 1, 1)
+        n = (_dt.date(d.year + 1, 1, 1) - y0).days
+        return d.year + (d - y0).days / n
+    if isinstance(iso, (list, tuple, np.ndarray)):
+        return np.array([one(s) for s in iso], dtype=float)
+    return one(iso)
+
+
+def _load_toml(path):
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore
+    name = os.path.basename(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SurveyError("survey file not found", path) from None
+    except IsADirectoryError:
+        raise SurveyError("expected a survey .toml file, got a folder", path) from None
+    try:
+        text = raw.decode("utf-8")
+        return tomllib.loads(text), text
+    except UnicodeDecodeError as e:
+        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+
+
+def read_epoch_survey(path):
+    """Read a survey file of either format as an :class:`EpochSurvey`.
+
+    A ``profileshift/1`` file becomes a two-epoch series (one direct pair),
+    read by :func:`.survey.read_survey` unchanged.
+    """
+    path = os.fspath(path)
+    data, text = _load_toml(path)
+    fmt = data.get("format", "profileshift/1")
+    if fmt != FORMAT:
+        s = _survey.read_survey(path)
+        ep = (("reference", s.epochs[0]), ("current", s.epochs[1]))
+        es = EpochSurvey(s.name, s.crs, ep, "reference", [Pair("reference", "current",
+                         "direct", s)], s.benchmarks, s.profiles, source=path,
+                         options=dict(s.options),
+                         table_paths=dict(s.options.get("table_paths", {})))
+        return es
+    meta = _survey._Meta(data, os.path.basename(path), _survey._TomlText(path, text))
+    base = os.path.dirname(os.path.abspath(path))
+    tables_d = data.get("tables")
+    if not isinstance(tables_d, dict):
+        raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
+                         "and parallaxes", None, label="tables")
+    tables, paths = {}, {}
+    photogrammetric = bool(data.get("alignment"))
+    for key in V2_TABLES:
+        if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
+            continue
+        rel = _survey._get(meta, tables_d, key, str, "tables")
+        p = os.path.normpath(os.path.join(base, rel))
+        if not os.path.isfile(p):
+            raise meta.error(f"table file '{rel}' not found (looked in {base})", key, "tables")
+        paths[key] = p
+        tables[key] = read_csv_table(p, rel)
+    es = build_epoch_survey(data, tables, source=path, meta=meta)
+    es.table_paths = paths
+    return es
+
+
+class _PairMeta(_survey._Meta):
+    """Errors of a pair's metadata point into the version 2 TOML."""
+
+    def __init__(self, base, al_map, label):
+        super().__init__(base.data, base.name, base.text)
+        self.al_map = al_map
+        self.label = label
+
+    def error(self, message, key=None, section=None, index=0, label=None):
+        if section == "alignment" and index < len(self.al_map):
+            index = self.al_map[index]
+        if section == "epochs":
+            return SurveyError(f"{self.label}: {message}", self.name, None, "epoch")
+        e = super().error(message, key, section, index, label)
+        e.message = f"{self.label}: {e.message}"
+        e.args = (str(e),)
+        return e
+
+
+def _with_pair(e, label):
+    if not e.message.startswith(label):
+        e.message = f"{label}: {e.message}"
+        e.args = (str(e),)
+    return e
+
+
+def build_epoch_survey(data, tables, source="", meta=None):
+    """Validate a ``profileshift/2`` survey (metadata dict + RawTables) and split it.
+
+    Parameters
+    ----------
+    data : dict
+        Metadata with the structure of a version 2 ``survey.toml``.
+    tables : dict of RawTable
+        ``benchmarks``, ``geodetic`` and (photogrammetric surveys) ``taping``,
+        ``parallaxes``, each with an ``epoch`` column (optional in benchmarks).
+
+    Returns
+    -------
+    EpochSurvey
+    """
+    meta = meta or _survey._Meta(data, os.path.basename(source) or "survey", None)
+    if "epochs" in data:
+        raise meta.error("a profileshift/2 survey lists its series as [[epoch]] tables "
+                         "(id, date) and names reference_epoch; remove [epochs]", None,
+                         label="epochs")
+    # ---- epochs ------------------------------------------------------------
+    ep_list = data.get("epoch")
+    if not isinstance(ep_list, list) or len(ep_list) < 2:
+        raise meta.error("expected at least two [[epoch]] tables with id and date", None,
+                         label="epoch")
+    epochs = []
+    for j, e in enumerate(ep_list):
+        eid = _survey._get(meta, e, "id", None, "epoch", j)
+        if isinstance(eid, bool) or not isinstance(eid, (str, int)) or not str(eid).strip():
+            raise meta.error(f"expected an epoch id (text), got {eid!r}", "id", "epoch", j)
+        eid = str(eid).strip()
+        if eid in [x[0] for x in epochs]:
+            raise meta.error(f"duplicate epoch id '{eid}'", "id", "epoch", j)
+        d = _survey._get(meta, e, "date", None, "epoch", j)
+        try:
+            iso = d.isoformat()[:10] if isinstance(d, _dt.date) else \
+                _dt.date.fromisoformat(str(d)).isoformat()
+        except ValueError:
+            raise meta.error(f"expected an ISO date YYYY-MM-DD, got {d!r}", "date", "epoch",
+                             j) from None
+        if iso in [x[1] for x in epochs]:
+            other = next(x[0] for x in epochs if x[1] == iso)
+            raise meta.error(f"epochs '{other}' and '{eid}' have the same date {iso}",
+                             "date", "epoch", j)
+        epochs.append((eid, iso, j))
+    epochs.sort(key=lambda x: x[1])
+    ids = [x[0] for x in epochs]
+    dates = {x[0]: x[1] for x in epochs}
+    ref = data.get("reference_epoch", ids[0])
+    ref = str(ref).strip()
+    if ref not in dates:
+        raise meta.error(f"reference_epoch '{ref}' is not an [[epoch]] id "
+                         f"({', '.join(ids)})", "reference_epoch")
+    later = [e for e in ids if dates[e] > dates[ref]]
+    if not later:
+        raise meta.error(f"no epoch is later than the reference epoch '{ref}'",
+                         "reference_epoch")
+    order = [ref] + later     # epochs before the reference are not used
+    dropped = [e for e in ids if dates[e] < dates[ref]]
+
+    # ---- per-epoch alignment values --------------------------------------
+    al_list = data.get("alignment", []) or []
+    if not isinstance(al_list, list):
+        raise meta.error("expected [[alignment]] tables", None, label="alignment")
+    per_epoch = []
+    for j, a in enumerate(al_list):
+        vals = {}
+        for key in PER_EPOCH_KEYS:
+            v = a.get(key, {}) if isinstance(a, dict) else {}
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if len(order) != 2:
+                    raise meta.error(f"{key} must give a value per epoch, e.g. "
+                                     f"{{ {later[0]} = 165.3 }} (current minus reference "
+                                     "epoch)", key, "alignment", j)
+                v = {later[0]: float(v)}
+            if not isinstance(v, dict):
+                raise meta.error(f"expected an inline table epoch id -> number, got {v!r}",
+                                 key, "alignment", j)
+            out = {ref: 0.0}
+            for eid, x in v.items():
+                if eid not in dates:
+                    raise meta.error(f"unknown epoch '{eid}' ({', '.join(ids)})", key,
+                                     "alignment", j)
+                if isinstance(x, bool) or not isinstance(x, (int, float)):
+                    raise meta.error(f"expected a number for epoch '{eid}', got {x!r}", key,
+                                     "alignment", j)
+                if eid == ref and x != 0:
+                    raise meta.error(f"the change at the reference epoch '{ref}' must be 0",
+                                     key, "alignment", j)
+                out[eid] = float(x)
+            vals[key] = out
+        per_epoch.append(vals)
+
+    # ---- tables, split by epoch ------------------------------------------
+    bt = tables["benchmarks"]
+    if bt.has("epoch"):
+        be = bt.strings("epoch", required=False)
+        bad = np.flatnonzero((be != "") & (be != ref))
+        if bad.size:
+            raise bt.error(f"benchmark coordinates are those of the reference epoch '{ref}'; "
+                           f"got '{be[bad[0]]}'", bad[0], "epoch")
+    gt = tables["geodetic"]
+    tt = tables.get("taping")
+    pt = tables.get("parallaxes")
+    photogrammetric = bool(al_list)
+    if photogrammetric and (tt is None or pt is None):
+        raise meta.error("a survey with [[alignment]] needs the taping and parallaxes "
+                         "tables", None, label="tables")
+    g_ep = _epoch_column(gt, dates)
+    g_id = gt.strings("id") if gt.has("id") else gt.require("id")
+    t_ep = _epoch_column(tt, dates) if tt is not None else None
+    if pt is not None:
+        p_ep = _epoch_column(pt, dates)
+        p_ref = (pt.strings("reference_epoch", required=False) if pt.has("reference_epoch")
+                 else np.array([""] * len(pt), dtype=object))
+        p_ref = np.where(p_ref == "", ref, p_ref).astype(object)
+        for i in range(len(pt)):
+            r, c = p_ref[i], p_ep[i]
+            if r not in dates:
+                raise pt.error(f"unknown epoch '{r}' ({', '.join(ids)})", i, "reference_epoch")
+            if dates[r] >= dates[c]:
+                raise pt.error(f"the reference epoch '{r}' of a pointing must be earlier than "
+                               f"its epoch '{c}'", i, "epoch")
+        p_al = pt.strings("alignment")
+    if tt is not None:
+        t_id = tt.strings("id")
+        bad = np.flatnonzero(t_ep == ref)
+        if bad.size:
+            raise tt.error(f"the reference epoch '{ref}' has no along-line shift: remove the "
+                           "row", bad[0], "epoch")
+
+    # reference-epoch geodetic rows: zero shift, their standard errors = the reference
+    # epoch's own precision (the part common to every cumulative shift)
+    ref_sigma = {}
+    refrows = np.flatnonzero(g_ep == ref)
+    if refrows.size:
+        sub = _subset(gt, refrows)
+        gE, gN, gH = sub.floats("dE_mm"), sub.floats("dN_mm"), sub.floats("dH_mm")
+        mP, mH = sub.floats("m_plan_mm"), sub.floats("m_H_mm")
+        for k, i in enumerate(refrows):
+            if gE[k] != 0 or gN[k] != 0 or gH[k] != 0:
+                raise gt.error(f"a row of the reference epoch '{ref}' states the reference "
+                               "epoch's own standard errors; its shifts must be 0", i,
+                               "dE_mm" if gE[k] else ("dN_mm" if gN[k] else "dH_mm"))
+            if g_id[i] in ref_sigma:
+                raise gt.error(f"duplicate row for benchmark '{g_id[i]}' at epoch '{ref}'", i,
+                               "id")
+            ref_sigma[g_id[i]] = (float(mP[k]), float(mH[k]))
+
+    base_meta = meta
+    pairs = []
+    f0 = None
+    for cur_i, cur in enumerate(later):
+        prev = order[cur_i]
+        cands = [(ref, "direct")]
+        if prev != ref:
+            cands.append((prev, "previous"))
+        for r, kind in cands:
+            label = f"epoch {cur} against {r}"
+            if pt is not None:
+                prow = np.flatnonzero((p_ep == cur) & (p_ref == r))
+                al_used = list(dict.fromkeys(p_al[prow]))
+            else:
+                prow, al_used = np.zeros(0, dtype=np.int64), []
+            grow_cur = np.flatnonzero(g_ep == cur)
+            if kind == "previous" and photogrammetric and not prow.size:
+                continue
+            if kind == "direct" and not prow.size and not grow_cur.size:
+                continue
+            if kind == "previous" and not photogrammetric and not grow_cur.size:
+                continue
+            # alignments of this pair: those with pointings of this pair of plates
+            al_names = [str(a.get("id", "")) for a in al_list]
+            for i in prow:
+                if p_al[i] not in al_names:
+                    raise pt.error(f"unknown alignment '{p_al[i]}' (declared: "
+                                   f"{', '.join(al_names)})", i, "alignment")
+            al_map = [al_names.index(a) for a in al_used]
+            d = _pair_metadata(data, al_list, per_epoch, al_map, r, cur, dates)
+            btab = _pair_benchmarks(bt, set(al_used))
+            tabs = {"benchmarks": btab}
+            if kind == "direct":
+                tabs["geodetic"] = _subset(gt, grow_cur)
+                if tt is not None:
+                    tabs["taping"] = _subset(tt, np.flatnonzero(t_ep == cur))
+            else:
+                tabs["geodetic"] = _difference(gt, g_id, g_ep, r, cur, ref, ref_sigma, True)
+                if tt is not None:
+                    tabs["taping"] = _difference(tt, t_id, t_ep, r, cur, ref, {}, False)
+            if pt is not None:
+                tabs["parallaxes"] = _subset(pt, prow)
+            pmeta = _PairMeta(base_meta, al_map, label)
+            try:
+                s = _survey.build_survey(d, tabs, source=source, meta=pmeta)
+            except SurveyError as e:
+                raise _with_pair(e, label) from None
+            s.table_names = {k: t.name for k, t in tabs.items()}
+            pairs.append(Pair(r, cur, kind, s))
+            f0 = s.focal_length_mm
+    if not pairs:
+        raise meta.error("no epoch has data: give geodetic rows or pointings with an epoch "
+                         "column", None, label="epoch")
+    # the structure of the survey from any pair (all share the benchmarks and profiles)
+    s0 = pairs[0].survey
+    es = EpochSurvey(s0.name, s0.crs, tuple((e, dates[e]) for e in order), ref, pairs,
+                     s0.benchmarks, s0.profiles, source=str(source), ref_sigma=ref_sigma,
+                     options=dict(data.get("options", {}) or {}))
+    es.options["dropped_epochs"] = dropped
+    return es
+
+
+def _epoch_column(table, dates):
+    table.require("epoch")
+    ep = table.strings("epoch")
+    for val, where in _survey._groups(ep):
+        if val not in dates:
+            raise table.error(f"unknown epoch '{val}' (the [[epoch]] ids are "
+                              f"{', '.join(dates)})", where[0], "epoch")
+    return ep
+
+
+def _subset(table, rows):
+    rows = np.asarray(rows, dtype=np.int64)
+    return RawTable(table.name, table.header, [table.rows[i] for i in rows],
+                    table.row_numbers[rows])
+
+
+def _pair_benchmarks(bt, al_used):
+    """The benchmarks table with the alignment column emptied for alignments not in the pair."""
+    if not bt.has("alignment"):
+        return bt
+    j = bt.header.index("alignment")
+    rows = []
+    for r in bt.rows:
+        r = list(r)
+        if j < len(r) and r[j] is not None and str(r[j]).strip() not in al_used:
+            r[j] = ""
+        rows.append(r)
+    return RawTable(bt.name, bt.header, rows, bt.row_numbers)
+
+
+def _pair_metadata(data, al_list, per_epoch, al_map, r, cur, dates):
+    d = {k: v for k, v in data.items() if k not in ("epoch", "reference_epoch", "alignment",
+                                                      "format", "tables")}
+    d["format"] = "profileshift/1"
+    d["epochs"] = {"reference": dates[r], "current": dates[cur]}
+    als = []
+    for j in al_map:
+        a = dict(al_list[j])
+        hc = per_epoch[j]["instrument_height_change_mm"]
+        fc = per_epoch[j]["focal_length_change_mm"]
+        h0 = a.get("instrument_height_m")
+        if isinstance(h0, (int, float)) and not isinstance(h0, bool):
+            a["instrument_height_m"] = float(h0) + hc.get(r, 0.0) / 1000.0
+        a["instrument_height_change_mm"] = hc.get(cur, 0.0) - hc.get(r, 0.0)
+        a["focal_length_change_mm"] = fc.get(cur, 0.0) - fc.get(r, 0.0)
+        als.append(a)
+    d["alignment"] = als
+    return d
+
+
+def _difference(table, ids, ep, prev, cur, ref, ref_sigma, geodetic):
+    """Rows of (cur - prev) from two epochs' cumulative rows (shifts against ``ref``)."""
+    if geodetic:
+        cols = ("dE_mm", "dN_mm", "dH_mm")
+        mcols = ("m_plan_mm", "m_plan_mm", "m_H_mm")
+        header = ["id", "dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm"]
+    else:
+        cols, mcols, header = ("d_along_mm",), ("m_along_mm",), ["id", "d_along_mm",
+                                                                   "m_along_mm"]
+    rc = np.flatnonzero(ep == cur)
+    rp = np.flatnonzero(ep == prev)
+    sc, sp = _subset(table, rc), _subset(table, rp)
+    vc = {c: sc.floats(c) for c in cols}
+    vp = {c: sp.floats(c) for c in cols}
+    mc = {c: sc.floats(c, required=geodetic, allow_empty=not geodetic) for c in set(mcols)}
+    mp = {c: sp.floats(c, required=geodetic, allow_empty=not geodetic) for c in set(mcols)}
+    where_p = {}
+    for k, i in enumerate(rp):
+        where_p.setdefault(ids[i], k)
+    rows, numbers = [], []
+    for k, i in enumerate(rc):
+        bid = ids[i]
+        if bid not in where_p:
+            continue
+        kp = where_p[bid]
+        row = [bid] + [vc[c][k] - vp[c][kp] for c in cols]
+        ms = []
+        for c in (("m_plan_mm", "m_H_mm") if geodetic else ("m_along_mm",)):
+            # var(s_cur - s_prev) = var_cur + var_prev - 2 var_ref (common reference error)
+            s2c, s2p = mc[c][k] ** 2, mp[c][kp] ** 2
+            if geodetic and bid in ref_sigma:
+                vr = ref_sigma[bid][0 if c == "m_plan_mm" else 1] ** 2
+            else:
+                vr = 0.5 * min(s2c, s2p)
+            ms.append(math.sqrt(max(s2c + s2p - 2.0 * vr, 0.0)) if math.isfinite(s2c + s2p)
+                      else None)
+        rows.append(row + ms)
+        numbers.append(table.row_numbers[i])
+    return RawTable(table.name, header, rows, numbers)
+
+
+# ---------------------------------------------------------------------------
+# statistics
+
+def trend(t, y, s, s_ref=None, t_ref=None, min_dof_scale=3, alpha=0.05):
+    """Velocity and acceleration of cumulative shifts, vectorised over rows.
+
+    Parameters
+    ----------
+    t : (T,) array
+        Epoch times in decimal years, the reference epoch excluded.
+    y : (B, T) array
+        Cumulative shifts (current minus reference), mm; NaN where missing.
+    s : (B, T) array
+        Their standard errors, mm.
+    s_ref : (B,) array, optional
+        Standard error of the reference epoch itself, the part common to all
+        cumulative shifts of a row.  Default (NaN): half the smallest variance
+        of the row (epochs of equal precision).  0: shifts independent.
+    t_ref : float
+        Time of the reference epoch (decimal years).
+
+    The model is that of independent epoch positions p_j = c + v tau_j
+    (+ a tau_j^2 / 2), tau = t - t_ref; eliminating c leaves the cumulative
+    shifts y_i = v tau_i (+ a tau_i^2 / 2) with covariance
+    diag(s_i^2 - s_ref^2) + s_ref^2 (generalised least squares, inverted in
+    closed form).
+
+    Returns
+    -------
+    dict of arrays (B,)
+        ``v`` mm/yr, ``m_v`` (scaled by ``sigma0`` when ``dof_v >=
+        min_dof_scale``, else formal), ``m_v_formal``, ``sigma0_v``, ``dof_v``,
+        ``scaled_v``, ``t_v``, ``p_v`` (two-sided; Student t with ``dof_v``
+        when scaled, normal otherwise), ``significant_v`` (p < alpha);
+        likewise ``a`` (mm/yr^2), ``m_a``, ``m_a_formal``, ``sigma0_a``,
+        ``dof_a``, ``scaled_a``, ``v0`` (velocity at the reference epoch from
+        the parabola); ``n`` epochs used (the reference included).
+    """
+    from .stats import t_sf
+    t = np.asarray(t, dtype=float)
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    s = np.atleast_2d(np.asarray(s, dtype=float))
+    B, T = y.shape
+    t_ref = 0.0 if t_ref is None else float(t_ref)
+    tau = t - t_ref
+    ok = np.isfinite(y) & np.isfinite(s)
+    var = np.where(ok, np.maximum(s, 0.0) ** 2, np.nan)
+    if s_ref is None:
+        s_ref = np.full(B, np.nan)
+    vr = np.asarray(s_ref, dtype=float) ** 2
+    with np.errstate(invalid="ignore"):
+        half_min = 0.5 * np.nanmin(np.where(ok, var, np.inf), axis=1)
+    vr = np.where(np.isnan(vr), np.where(np.isfinite(half_min), half_min, 0.0), vr)
+    vr = np.minimum(vr, np.nanmin(np.where(ok, var, np.inf), axis=1) - VAR_FLOOR_MM2
+                    if T else vr)
+    vr = np.maximum(vr, 0.0)
+    w = np.where(ok, 1.0 / np.maximum(np.where(ok, var, 1.0) - vr[:, None], VAR_FLOOR_MM2),
+                 0.0)
+    y0 = np.where(ok, y, 0.0)
+    n = ok.sum(axis=1)
+    out = {"n": n + 1}
+    for name, A in (("v", tau[:, None]), ("a", np.stack([tau, 0.5 * tau ** 2], axis=1))):
+        p = A.shape[1]
+        # normal equations of GLS with C = D + vr 11^T (Sherman-Morrison)
+        gam = vr / (1.0 + vr * w.sum(axis=1))                           # (B,)
+        Aw1 = w @ A                                                       # (B, p)
+        N = np.einsum("bt,tp,tq->bpq", w, A, A) - gam[:, None, None] * \
+            Aw1[:, :, None] * Aw1[:, None, :]
+        wy = (w * y0).sum(axis=1)
+        rhs = np.einsum("bt,tp->bp", w * y0, A) - gam[:, None] * Aw1 * wy[:, None]
+        usable = n >= p
+        Nn = np.where(usable[:, None, None], N, np.eye(p))
+        try:
+            Q = np.linalg.inv(Nn)
+        except np.linalg.LinAlgError:
+            Q = np.linalg.pinv(Nn)
+        x = np.einsum("bpq,bq->bp", Q, rhs)
+        r = np.where(ok, y0 - x @ A.T, 0.0)
+        wr = (w * r).sum(axis=1)
+        vpv = (w * r * r).sum(axis=1) - gam * wr * wr
+        dof = n - p
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s0 = np.where(dof > 0, np.sqrt(np.maximum(vpv, 0.0) / np.maximum(dof, 1)), np.nan)
+        scaled = dof >= min_dof_scale
+        k = p - 1
+        m_formal = np.sqrt(np.maximum(Q[:, k, k], 0.0))
+        m = np.where(scaled, m_formal * np.nan_to_num(s0), m_formal)
+        est = np.where(usable, x[:, k], np.nan)
+        m_formal = np.where(usable, m_formal, np.nan)
+        m = np.where(usable, m, np.nan)
+        out[name] = est
+        out[f"m_{name}"] = m
+        out[f"m_{name}_formal"] = m_formal
+        out[f"sigma0_{name}"] = np.where(usable, s0, np.nan)
+        out[f"dof_{name}"] = np.maximum(dof, 0)
+        out[f"scaled_{name}"] = scaled & usable
+        if name == "v":
+            with np.errstate(invalid="ignore", divide="ignore"):
+                tv = est / m
+            df = np.where(scaled, np.maximum(dof, 1), np.inf).astype(float)
+            pv = 2.0 * t_sf(np.abs(np.nan_to_num(tv)), df)
+            pv = np.where(np.isfinite(tv), pv, np.nan)
+            out["t_v"] = tv
+            out["p_v"] = pv
+            out["significant_v"] = np.isfinite(pv) & (pv < alpha)
+        else:
+            out["v0"] = np.where(usable, x[:, 0], np.nan)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# reduction of all pairs
+
+class EpochResults:
+    """Cumulative series and velocities of every benchmark.
+
+    Attributes
+    ----------
+    series : dict of str -> ndarray
+        One row per benchmark and epoch (the reference epoch included, with
+        zero shifts): ``id, profile, alignment, role, E_m, N_m, H_m,
+        chainage_m, epoch, date, decimal_year, source`` (``reference``,
+        ``direct``, ``chained`` or ``missing``), per component C of
+        :data:`SERIES_COMPONENTS` ``C_mm`` and ``m_C_mm``, and the increment
+        against the previous epoch ``inc_C_mm``, ``m_inc_C_mm`` with
+        ``previous_epoch``.
+    velocities : dict of str -> ndarray
+        One row per benchmark; see :func:`trend` and docs/epochs.md.
+    pairs : list of (Pair, Results)
+    meta : dict
+    """
+
+    def __init__(self, series, velocities, pairs, meta):
+        self.series = series
+        self.velocities = velocities
+        self.pairs = pairs
+        self.meta = meta
+
+    def series_csv_text(self, decimals=3):
+        return _csv_text(self.series, decimals)
+
+    def velocities_csv_text(self, decimals=3):
+        return _csv_text(self.velocities, decimals)
+
+
+def _csv_text(cols, decimals):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = list(cols)
+    w.writerow(names)
+    fm = []
+    for nme in names:
+        c = cols[nme]
+        if c.dtype.kind == "f":
+            d = 6 if nme in ("decimal_year", "p_v") or nme.endswith("_m") else decimals
+            if nme.startswith("p_v"):
+                fm.append(lambda v: "" if not math.isfinite(v) else f"{v:.3g}")
+            else:
+                fm.append(lambda v, d=d: "" if not math.isfinite(v) else f"{v:.{d}f}")
+        elif c.dtype.kind == "b":
+            fm.append(lambda v: "true" if v else "false")
+        elif c.dtype.kind in "iu":
+            fm.append(lambda v: str(int(v)))
+        else:
+            fm.append(str)
+    n = len(cols[names[0]]) if names else 0
+    for i in range(n):
+        w.writerow([f(cols[nme][i]) for f, nme in zip(fm, names)])
+    return buf.getvalue()
+
+
+def _components(res):
+    """Values and standard errors per component of one pair's Results, (nb,) each."""
+    c = res.columns
+    az = {p["id"]: p["azimuth_deg"] for p in res.meta["profiles"]}
+    a = np.radians(np.array([az.get(p, np.nan) for p in c["profile"]], dtype=float))
+    rE, rN = np.cos(a), -np.sin(a)        # across the common line (right)
+    aE, aN = np.sin(a), np.cos(a)         # along it
+    cEE, cEN, cNN = c["cov_EE_mm2"], c["cov_EN_mm2"], c["cov_NN_mm2"]
+    sig = {
+        "cov_EE": np.sqrt(cEE), "cov_NN": np.sqrt(cNN),
+        "common_across": np.sqrt(np.maximum(rE * rE * cEE + 2 * rE * rN * cEN + rN * rN * cNN, 0)),
+        "common_along": np.sqrt(np.maximum(aE * aE * cEE + 2 * aE * aN * cEN + aN * aN * cNN, 0)),
+    }
+    out = {}
+    for comp, (col, how) in SERIES_COMPONENTS.items():
+        v = np.asarray(c[col], dtype=float)
+        m = sig[how] if how in sig else np.asarray(c[how], dtype=float)
+        out[comp] = (v, np.where(np.isfinite(v), m, np.nan))
+    return out
+
+
+def _moved(survey, dE, dN, dH):
+    """``survey`` with benchmark coordinates moved by known cumulative shifts (mm)."""
+    import dataclasses
+    bm = survey.benchmarks
+    nb = dataclasses.replace(bm, E=bm.E + np.nan_to_num(dE) / 1000.0,
+                             N=bm.N + np.nan_to_num(dN) / 1000.0,
+                             H=bm.H + np.nan_to_num(dH) / 1000.0)
+    return dataclasses.replace(survey, benchmarks=nb)
+
+
+ROLE_RANK = {"benchmark": 4, "control": 3, "station": 2, "target": 2, "geodetic": 1, "": 0}
+
+
+def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=3,
+                  alpha=0.05):
+    """Reduce every pair of an :class:`EpochSurvey` and fit the time series.
+
+    Parameters
+    ----------
+    es : EpochSurvey
+    method : str, optional
+        Passed to :func:`.reduction.reduce_survey`.
+    grid_scale : float, array or callable
+        Grid factor(s); a callable gets each pair's Survey and returns them
+        (the CLI passes ``cli.survey_grid_scale``).
+    min_dof_scale : int
+        Degrees of freedom from which the standard errors of the fit are
+        scaled by the a-posteriori sigma0.
+    alpha : float
+        Level of the velocity test.
+    """
+    from .reduction import reduce_survey
+    tick = progress or (lambda fr: None)
+    bm = es.benchmarks
+    nb = len(bm)
+    ep_ids = [e for e, _ in es.epochs]
+    dates = [d for _, d in es.epochs]
+    T = len(ep_ids)
+    comps = list(SERIES_COMPONENTS)
+    cum = {c: np.full((nb, T), np.nan) for c in comps}
+    cum_m = {c: np.full((nb, T), np.nan) for c in comps}
+    inc = {c: np.full((nb, T), np.nan) for c in comps}
+    inc_m = {c: np.full((nb, T), np.nan) for c in comps}
+    source = np.full((nb, T), "missing", dtype=object)
+    source[:, 0] = "reference"
+    for c in comps:
+        cum[c][:, 0] = 0.0
+        cum_m[c][:, 0] = 0.0
+    role = np.array([""] * nb, dtype=object)
+    align = np.array([""] * nb, dtype=object)
+    chain = np.full(nb, np.nan)
+    first = None
+    warnings = []
+    reduced = []
+    ref = es.reference
+    done = 0
+
+    def run(p, moved=None):
+        nonlocal first, role, align, chain, done
+        s = p.survey if moved is None else _moved(p.survey, *moved)
+        k = grid_scale(s) if callable(grid_scale) else grid_scale
+        try:
+            res = reduce_survey(s, method=method, grid_scale=k)
+        except SurveyError as e:
+            raise _with_pair(e, f"epoch {p.current} against {p.reference}") from None
+        reduced.append((p, res))
+        if first is None:
+            first = res
+        rr = res.columns["role"]
+        better = (np.array([ROLE_RANK.get(x, 0) for x in rr]) >
+                  np.array([ROLE_RANK.get(x, 0) for x in role])) & \
+            np.isfinite(res.columns["dE_mm"])
+        role[better] = rr[better]
+        align[better] = res.columns["alignment"][better]
+        if moved is None:
+            chain = np.where(np.isnan(chain), res.columns["chainage_m"], chain)
+        warnings.extend(f"epoch {p.current} against {p.reference}: {w}"
+                        for w in res.meta["warnings"])
+        done += 1
+        tick(0.9 * done / len(es.pairs))
+        return _components(res)
+
+    for j in range(1, T):
+        cur, prev = ep_ids[j], ep_ids[j - 1]
+        d = es.pair(ref, cur)
+        dc = run(d) if d is not None else None
+        if prev == ref:
+            qc = dc
+        else:
+            q = es.pair(prev, cur)
+            # the previous pair's reference coordinates: the positions at the previous epoch
+            qc = run(q, (cum["dE"][:, j - 1], cum["dN"][:, j - 1], cum["dH"][:, j - 1])) \
+                if q is not None else None
+        for c in comps:
+            if qc is not None:
+                inc[c][:, j], inc_m[c][:, j] = qc[c]
+            if dc is not None:
+                cum[c][:, j], cum_m[c][:, j] = dc[c]
+        if dc is not None:
+            source[np.isfinite(cum["dE"][:, j]), j] = "direct"
+        if qc is not None:
+            need = ~np.isfinite(cum["dE"][:, j]) & np.isfinite(cum["dE"][:, j - 1]) & \
+                np.isfinite(inc["dE"][:, j])
+            for c in comps:
+                cum[c][need, j] = cum[c][need, j - 1] + inc[c][need, j]
+                cum_m[c][need, j] = np.hypot(cum_m[c][need, j - 1], inc_m[c][need, j])
+            source[need, j] = "chained"
+
+    # ---- velocities ------------------------------------------------------
+    ty = decimal_year(dates)
+    sref = np.full(nb, np.nan)
+    sref_h = np.full(nb, np.nan)
+    bi = {b: i for i, b in enumerate(bm.id)}
+    for bid, (mp, mh) in es.ref_sigma.items():
+        if bid in bi:
+            sref[bi[bid]], sref_h[bi[bid]] = mp, mh
+    vel = {"id": bm.id.copy(), "profile": bm.profile.copy(), "alignment": align,
+           "role": role, "E_m": bm.E.copy(), "N_m": bm.N.copy(), "H_m": bm.H.copy(),
+           "chainage_m": chain}
+    fits = {}
+    for c in comps:
+        sr = sref_h if c in ("dH", "dZ") else sref
+        fits[c] = trend(ty[1:], cum[c][:, 1:], cum_m[c][:, 1:], s_ref=sr, t_ref=ty[0],
+                        min_dof_scale=min_dof_scale, alpha=alpha)
+    fE = fits["dE"]
+    vel["n_epochs"] = fE["n"].astype(np.int64)
+    vel["first_date"] = np.array([dates[0]] * nb, dtype=object)
+    last = np.array([dates[int(np.flatnonzero(np.isfinite(cum["dE"][i]))[-1])]
+                     for i in range(nb)], dtype=object)
+    vel["last_date"] = last
+    vel["span_yr"] = decimal_year(list(last)) - ty[0]
+    vel["dof_v"] = fE["dof_v"].astype(np.int64)
+    vel["scaled_v"] = fE["scaled_v"]
+    for c in VELOCITY_COMPONENTS:
+        f, nme = fits[c], _VNAME[c]
+        vel[f"v_{nme}_mm_yr"] = f["v"]
+        vel[f"m_v_{nme}_mm_yr"] = f["m_v"]
+        vel[f"sigma0_v_{nme}"] = f["sigma0_v"]
+        vel[f"t_v_{nme}"] = f["t_v"]
+        vel[f"p_v_{nme}"] = f["p_v"]
+    vE, vN = fE["v"], fits["dN"]["v"]
+    vh = np.hypot(vE, vN)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mvh = np.sqrt((vE * fE["m_v"]) ** 2 + (vN * fits["dN"]["m_v"]) ** 2) / vh
+    vel["v_horizontal_mm_yr"] = vh
+    vel["m_v_horizontal_mm_yr"] = mvh
+    vel["azimuth_v_deg"] = np.where(np.isfinite(vh), np.degrees(np.arctan2(vE, vN)) % 360.0,
+                                    np.nan)
+    # significance of the velocity: horizontal (either plan axis) or vertical, at alpha
+    sig = np.zeros(nb, dtype=bool)
+    for c in ("dE", "dN", "dH"):
+        sig |= fits[c]["significant_v"]
+    vel["significant_v"] = sig
+    vel["dof_a"] = fE["dof_a"].astype(np.int64)
+    vel["scaled_a"] = fE["scaled_a"]
+    for c in VELOCITY_COMPONENTS:
+        f, nme = fits[c], _VNAME[c]
+        vel[f"a_{nme}_mm_yr2"] = f["a"]
+        vel[f"m_a_{nme}_mm_yr2"] = f["m_a"]
+
+    # ---- series, long format ----------------------------------------------
+    rep = lambda a: np.repeat(np.asarray(a), T)  # noqa: E731
+    tile = lambda a: np.tile(np.asarray(a, dtype=object), nb)  # noqa: E731
+    ser = {"id": rep(bm.id).astype(object), "profile": rep(bm.profile).astype(object),
+           "alignment": rep(align).astype(object), "role": rep(role).astype(object),
+           "E_m": rep(bm.E), "N_m": rep(bm.N), "H_m": rep(bm.H), "chainage_m": rep(chain),
+           "epoch": tile(ep_ids), "date": tile(dates),
+           "decimal_year": np.tile(ty, nb), "source": source.reshape(-1)}
+    for c in comps:
+        ser[f"{c}_mm"] = cum[c].reshape(-1)
+        ser[f"m_{c}_mm"] = cum_m[c].reshape(-1)
+    ser["previous_epoch"] = tile([""] + ep_ids[:-1])
+    for c in comps:
+        ser[f"inc_{c}_mm"] = inc[c].reshape(-1)
+        ser[f"m_inc_{c}_mm"] = inc_m[c].reshape(-1)
+    meta = dict(survey=es.name, source=es.source, crs=es.crs, reference=ref,
+                epochs=[dict(id=e, date=d, decimal_year=float(y)) for (e, d), y in
+                        zip(es.epochs, ty)],
+                pairs=[dict(reference=p.reference, current=p.current, kind=p.kind,
+                            method=r.meta["method"]) for p, r in reduced],
+                profiles=first.meta["profiles"] if first else [],
+                min_dof_scale=min_dof_scale, alpha=alpha, warnings=warnings,
+                dropped_epochs=es.options.get("dropped_epochs", []))
+    tick(1.0)
+    return EpochResults(ser, vel, reduced, meta)

@@ -1,0 +1,95 @@
+"""History pictures: cumulative shifts against time, one picture per profile line.
+
+matplotlib is imported lazily here only (an edge of the package).
+"""
+
+import datetime as _dt
+
+import numpy as np
+
+__all__ = ["history_figure"]
+
+PANELS = (("d_along_common", "along the common line (mm)"),
+          ("d_across_common", "across the common line, right + (mm)"),
+          ("dH", "vertical (mm)"))
+
+
+def history_figure(res, profile, path, dpi=150):
+    """Write the history picture of ``profile`` (an :class:`~.epochs.EpochResults`) to ``path`` (PNG).
+
+    Three panels share the time axis: the cumulative shift along and across the
+    profile's common line and the vertical shift, one line per benchmark with
+    1-sigma error bars; the reference epoch is the zero line.
+    """
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+    import matplotlib.dates as mdates
+
+    s = res.series
+    sel_p = s["profile"] == profile
+    ids = list(dict.fromkeys(s["id"][sel_p]))
+    # benchmarks with any value after the reference, ordered by chainage
+    keep = []
+    for bid in ids:
+        m = sel_p & (s["id"] == bid)
+        if np.isfinite(s["dE_mm"][m][1:]).any():
+            keep.append((np.nan_to_num(s["chainage_m"][m][0], nan=1e99), bid))
+    keep = [b for _, b in sorted(keep)]
+    fig = Figure(figsize=(10.5, 8.2), constrained_layout=True)
+    axes = fig.subplots(len(PANELS), 1, sharex=True)
+    n = max(len(keep), 1)
+    if n <= 10:
+        colours = [matplotlib.colormaps["tab10"](i) for i in range(n)]
+    elif n <= 20:
+        colours = [matplotlib.colormaps["tab20"](i) for i in range(n)]
+    else:
+        colours = [matplotlib.colormaps["viridis"](i / (n - 1)) for i in range(n)]
+    dates_all = [_dt.date.fromisoformat(d) for d in dict.fromkeys(s["date"])]
+    span = (max(dates_all) - min(dates_all)).days or 1
+    jitter = _dt.timedelta(days=span * min(0.002, 0.02 / n))
+    epochs = res.meta["epochs"]
+    for ax, (comp, label) in zip(axes, PANELS):
+        ax.axhline(0.0, color="0.55", lw=0.8, zorder=0)
+        for e in epochs:
+            ax.axvline(_dt.date.fromisoformat(e["date"]), color="0.8", lw=0.8, ls=":",
+                       zorder=0)
+        for j, bid in enumerate(keep):
+            m = sel_p & (s["id"] == bid)
+            y = s[f"{comp}_mm"][m]
+            e = s[f"m_{comp}_mm"][m]
+            ok = np.isfinite(y)
+            if not ok.any():
+                continue
+            dd = [_dt.date.fromisoformat(d) + (j - (len(keep) - 1) / 2) * jitter
+                  for d in s["date"][m]]
+            x = [d for d, o in zip(dd, ok) if o]
+            role = s["role"][m][0]
+            mk = "o" if role == "benchmark" else ("s" if role == "control" else "^")
+            ax.errorbar(x, y[ok], yerr=np.nan_to_num(e[ok]), color=colours[j], marker=mk,
+                        ms=4.5, lw=1.4, elinewidth=1.0, capsize=2.5,
+                        label=f"{bid} ({role})" if role else bid)
+        ax.set_ylabel(label)
+        ax.grid(True, color="0.9", lw=0.6)
+        ax.tick_params(labelsize=9)
+    axes[-1].xaxis.set_major_locator(mdates.AutoDateLocator())
+    axes[-1].xaxis.set_major_formatter(mdates.ConciseDateFormatter(
+        axes[-1].xaxis.get_major_locator()))
+    axes[-1].set_xlabel("survey date")
+    ref = res.meta["reference"]
+    refdate = next(e["date"] for e in res.meta["epochs"] if e["id"] == ref)
+    top = axes[0].secondary_xaxis("top")
+    top.set_xticks([_dt.date.fromisoformat(e["date"]) for e in epochs],
+                   labels=[e["id"] for e in epochs])
+    top.tick_params(labelsize=8.5, length=2)
+    fig.suptitle(f"{res.meta['survey']} \u2014 profile {profile}\n"
+                 f"cumulative shift since the reference epoch {ref} ({refdate}); "
+                 "error bars \u00b11 standard error", fontsize=11)
+    if keep:
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside right upper", fontsize=8.5, frameon=False,
+                   title="benchmark", title_fontsize=9)
+    else:
+        axes[0].text(0.5, 0.5, "no shifts in this profile", transform=axes[0].transAxes,
+                     ha="center")
+    fig.savefig(path, dpi=dpi, format="png")
