@@ -47,26 +47,29 @@ def pass_means(survey):
     po = survey.pointings
     G, P = len(survey.ap_role), survey.n_plates_max
     n = G * P
-    key = po.g * P + po.k
-    f = po.forward
-    kf, kb = key[f], key[~f]
-    cf = np.bincount(kf, minlength=n).astype(float)
-    cb = np.bincount(kb, minlength=n).astype(float)
+    # one bincount per quantity over a doubled key: even = forward, odd = backward
+    key2 = po.key2 if po.key2 is not None else (po.g * P + po.k) * 2 + (~po.forward)
+    c2 = np.bincount(key2, minlength=2 * n).reshape(n, 2).astype(float)
+    sx2 = np.bincount(key2, po.px, 2 * n).reshape(n, 2)
+    sz2 = np.bincount(key2, po.pz, 2 * n).reshape(n, 2)
+    cf, cb = c2[:, 0], c2[:, 1]
     with np.errstate(invalid="ignore", divide="ignore"):
-        pxf = np.bincount(kf, po.px[f], n) / cf
-        pxb = np.bincount(kb, po.px[~f], n) / cb
-        pzf = np.bincount(kf, po.pz[f], n) / cf
-        pzb = np.bincount(kb, po.pz[~f], n) / cb
+        pxf, pxb = sx2[:, 0] / cf, sx2[:, 1] / cb
+        pzf, pzb = sz2[:, 0] / cf, sz2[:, 1] / cb
         both = (cf > 0) & (cb > 0)
         px = np.where(both, 0.5 * (pxf + pxb), np.where(cf > 0, pxf, pxb))
         pz = np.where(both, 0.5 * (pzf + pzb), np.where(cf > 0, pzf, pzb))
         dpx = np.where(both, pxf - pxb, np.nan)
         dpz = np.where(both, pzf - pzb, np.nan)
         coords = {}
+        key = key2 >> 1
         for name, v in (("x", po.x), ("z", po.z)):
             ok = ~np.isnan(v)
-            coords[name] = (np.bincount(key[ok], v[ok], n)
-                            / np.bincount(key[ok], minlength=n))
+            if ok.all():
+                coords[name] = np.bincount(key, v, n) / (cf + cb)
+            else:
+                coords[name] = (np.bincount(key[ok], v[ok], n)
+                                / np.bincount(key[ok], minlength=n))
     present = (cf + cb) > 0
     tol = survey.pass_tolerance_mm
     rejected = both & ((np.abs(dpx) > tol) | (np.abs(dpz) > tol))
@@ -337,10 +340,12 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None):
     # plate combination: mean, Bessel, Student t at 0.683
     from .stats import t_halfwidth
     with np.errstate(invalid="ignore", divide="ignore"):
-        mX = np.nanmean(dX_k, axis=1)
-        mZ = np.nanmean(dZ_k, axis=1)
-        sX = np.sqrt(np.nansum((dX_k - mX[:, None]) ** 2, axis=1) / (n_used - 1))
-        sZ = np.sqrt(np.nansum((dZ_k - mZ[:, None]) ** 2, axis=1) / (n_used - 1))
+        vX = np.where(use, dX_k, 0.0)
+        vZ = np.where(use, dZ_k, 0.0)
+        mX = vX.sum(axis=1) / n_used
+        mZ = vZ.sum(axis=1) / n_used
+        sX = np.sqrt((np.where(use, vX - mX[:, None], 0.0) ** 2).sum(axis=1) / (n_used - 1))
+        sZ = np.sqrt((np.where(use, vZ - mZ[:, None], 0.0) ** 2).sum(axis=1) / (n_used - 1))
     sX = np.where(n_used > 1, sX, np.nan)
     sZ = np.where(n_used > 1, sZ, np.nan)
     for i in np.flatnonzero(n_used == 1):
@@ -348,10 +353,11 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None):
                         "only, no internal precision")
     m_dX = sX / np.sqrt(n_used)
     m_dZ = sZ / np.sqrt(n_used)
-    ci_dX = np.where(n_used > 1, t_halfwidth(np.nan_to_num(sX), np.maximum(n_used, 2)),
-                     np.nan)
-    ci_dZ = np.where(n_used > 1, t_halfwidth(np.nan_to_num(sZ), np.maximum(n_used, 2)),
-                     np.nan)
+    # the Student factor depends on n only: invert t once per distinct plate count
+    n_distinct, n_inv = np.unique(np.maximum(n_used, 2), return_inverse=True)
+    t_fac = t_halfwidth(np.ones(n_distinct.shape), n_distinct)[n_inv]
+    ci_dX = np.where(n_used > 1, t_fac * np.nan_to_num(sX), np.nan)
+    ci_dZ = np.where(n_used > 1, t_fac * np.nan_to_num(sZ), np.nan)
 
     # pointing precision from the pass differences, pooled per alignment: m = 1/2 sqrt([dd]/n)
     sig = _pooled_pass_precision(survey, pm, ga, A)
@@ -372,9 +378,10 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None):
 def _pooled_pass_precision(survey, pm, ga, A):
     """m = 1/2 sqrt([d^2]/n) from accepted pass differences, per alignment, [A, 2]."""
     ok = pm["valid"] & ~np.isnan(pm["dpx"])
-    n = np.bincount(np.repeat(ga, ok.shape[1])[ok.ravel()], minlength=A)
-    sx = np.bincount(np.repeat(ga, ok.shape[1])[ok.ravel()], (pm["dpx"][ok]) ** 2, A)
-    sz = np.bincount(np.repeat(ga, ok.shape[1])[ok.ravel()], (pm["dpz"][ok]) ** 2, A)
+    idx = np.repeat(ga, ok.shape[1])[ok.ravel()]
+    n = np.bincount(idx, minlength=A)
+    sx = np.bincount(idx, (pm["dpx"][ok]) ** 2, A)
+    sz = np.bincount(idx, (pm["dpz"][ok]) ** 2, A)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = 0.5 * np.sqrt(np.stack([sx, sz], -1) / n[:, None])
     override = survey.options.get("parallax_sigma_mm")
@@ -466,8 +473,15 @@ def _displacement_rigorous(geo, gb, a_b, x0, z0, dx, dz, C1, alpha, kappa, omega
     xr = x0 + dx + xo[a_b]
     zr = z0 + dz + zo[a_b]
     Yplane = Y + geo.shift[gb, 1][:, None]
-    X1, Z1 = cut_ray(xr, zr, f1[a_b], C1[a_b][:, None, :], R[a_b], Yplane)
-    return X1 - X0, Z1 - Z0
+    # the rotation elements gathered as contiguous [n, P] arrays (fast), then the cut
+    Rb = [[R[:, :, i, j][a_b] for j in range(3)] for i in range(3)]
+    f1b = f1[a_b]
+    dxw = Rb[0][0] * xr + Rb[0][1] * f1b + Rb[0][2] * zr
+    dyw = Rb[1][0] * xr + Rb[1][1] * f1b + Rb[1][2] * zr
+    dzw = Rb[2][0] * xr + Rb[2][1] * f1b + Rb[2][2] * zr
+    C = C1[a_b]
+    t = (Yplane - C[:, 1, None]) / dyw
+    return C[:, 0, None] + t * dxw - X0, C[:, 2, None] + t * dzw - Z0
 
 
 # ---- paper (linearised working formulas, corrected) -----------------------

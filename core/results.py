@@ -16,7 +16,7 @@ import numpy as np
 from . import frames
 from .survey import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
 
-__all__ = ["Results", "RESULT_COLUMNS"]
+__all__ = ["Results", "RESULT_COLUMNS", "COVARIANCE_COLUMNS"]
 
 RESULT_COLUMNS = [
     "id", "profile", "alignment", "role", "E_m", "N_m", "H_m", "chainage_m", "offset_m",
@@ -88,8 +88,16 @@ class Results:
     @classmethod
     def assemble(cls, survey, geo, *, method, gb, dX, dZ, m_dX, m_dZ, ci_dX, ci_dZ, mp_dX,
                  mp_dZ, n_plates, n_rejected, corrected, sigma_pointing, alpha, plates,
-                 warnings):
-        """Rows for every benchmark of the survey (see reduction.reduce_survey)."""
+                 warnings, d_along=None, m_along=None, cov=None, alignment_meta=None):
+        """Rows for every benchmark of the survey (see reduction.reduce_survey).
+
+        Optional (the adjusted method): ``d_along``, ``m_along`` replace the taped
+        along-line shift and its error; ``cov`` (``[n, 3, 3]``, ground mm^2, order
+        across, along, up) is the full covariance of each benchmark's shift, which
+        then sets the map covariances and adds the columns of
+        :data:`COVARIANCE_COLUMNS`; ``alignment_meta`` (one dict per alignment) is
+        merged into ``meta["alignments"]``.
+        """
         bm = survey.benchmarks
         nb = len(bm)
         ga, gbm, role = survey.ap_alignment, survey.ap_benchmark, survey.ap_role
@@ -104,12 +112,11 @@ class Results:
         # it is station or target
         frame_a = np.full(nb, -1)
         rolename = np.array(["geodetic"] * nb, dtype=object)
+        bi = survey.benchmark_index()
         for j, a in reversed(list(enumerate(survey.alignments))):
-            bi = survey.benchmark_index()
             frame_a[bi[a.target]] = j
             rolename[bi[a.target]] = "target"
         for j, a in reversed(list(enumerate(survey.alignments))):
-            bi = survey.benchmark_index()
             frame_a[bi[a.station]] = j
             rolename[bi[a.station]] = "station"
         photographed = role != ROLE_TARGET
@@ -117,7 +124,7 @@ class Results:
         rolename[gbm[role == ROLE_CONTROL]] = "control"
         rolename[gbm[role == ROLE_BENCHMARK]] = "benchmark"
         out["role"][:] = rolename
-        out["alignment"][:] = [aids[a] if a >= 0 else "" for a in frame_a]
+        out["alignment"][:] = np.array(aids + [""], dtype=object)[frame_a]
         k_all = np.append(geo.grid_scale, geo.grid_scale[0] if len(geo.grid_scale) else 1.0)
         k_row = k_all[np.where(frame_a >= 0, frame_a, -1)]
         az_row = np.append(geo.azimuth, np.nan)[np.where(frame_a >= 0, frame_a, -1)]
@@ -148,29 +155,37 @@ class Results:
         # photographed benchmarks
         b = gbm[gb]
         a_b = ga[gb]
+        along = geo.shift[gb, 1] if d_along is None else np.asarray(d_along, float)
+        m_al = geo.shift_m[gb, 1] if m_along is None else np.asarray(m_along, float)
         out["dX_mm"][b], out["dZ_mm"][b] = dX, dZ
-        out["d_along_mm"][b] = geo.shift[gb, 1]
+        out["d_along_mm"][b] = along
         out["m_dX_mm"][b], out["m_dZ_mm"][b] = m_dX, m_dZ
         out["ci_dX_mm"][b], out["ci_dZ_mm"][b] = ci_dX, ci_dZ
         out["mp_dX_mm"][b], out["mp_dZ_mm"][b] = mp_dX, mp_dZ
-        out["m_along_mm"][b] = geo.shift_m[gb, 1]
+        out["m_along_mm"][b] = m_al
         out["m_dH_mm"][b] = mp_dZ
         out["n_plates"][b] = n_plates
         out["n_rejected"][b] = n_rejected
         out["orientation"][b] = np.where(corrected[a_b], "corrected", "uncorrected")
-        dE, dN, dH = frames.shift_alignment2map(dX, geo.shift[gb, 1], dZ, geo.azimuth[a_b],
+        dE, dN, dH = frames.shift_alignment2map(dX, along, dZ, geo.azimuth[a_b],
                                                 geo.grid_scale[a_b])
         out["dE_mm"][b], out["dN_mm"][b], out["dH_mm"][b] = dE, dN, dH
         # horizontal covariance: across mp_dX, along m_along, rotated into the map (grid)
         aE, aN, rE, rN = frames.axes_from_azimuth(geo.azimuth[a_b])
         kb = geo.grid_scale[a_b]
-        vX, vY = mp_dX ** 2, geo.shift_m[gb, 1] ** 2
-        out["cov_EE_mm2"][b] = kb ** 2 * (vX * rE * rE + vY * aE * aE)
-        out["cov_NN_mm2"][b] = kb ** 2 * (vX * rN * rN + vY * aN * aN)
-        out["cov_EN_mm2"][b] = kb ** 2 * (vX * rE * rN + vY * aE * aN)
+        if cov is None:
+            vX, vY = mp_dX ** 2, geo.shift_m[gb, 1] ** 2
+            out["cov_EE_mm2"][b] = kb ** 2 * (vX * rE * rE + vY * aE * aE)
+            out["cov_NN_mm2"][b] = kb ** 2 * (vX * rN * rN + vY * aN * aN)
+            out["cov_EN_mm2"][b] = kb ** 2 * (vX * rE * rN + vY * aE * aN)
 
         _common_and_magnitudes(survey, out, k_row)
+        if cov is not None:
+            _covariance_columns(survey, out, b, np.asarray(cov, float), geo.azimuth[a_b], kb,
+                                rows, g, gi, kk, k_row)
         meta = _meta(survey, geo, method, corrected, sigma_pointing, alpha, plates, warnings)
+        for j, extra in enumerate(alignment_meta or []):
+            meta["alignments"][j].update(extra)
         for name, col in bm.extra.items():
             if name not in out:
                 out[name] = col
@@ -206,6 +221,55 @@ def _common_and_magnitudes(survey, out, k_row):
         out["d_along_common_mm"][sel] = dYc
     out["d_horizontal_mm"][:] = np.hypot(out["dE_mm"], out["dN_mm"])
     out["azimuth_deg"][:] = frames.grid_azimuth(out["dE_mm"], out["dN_mm"])
+
+
+COVARIANCE_COLUMNS = [
+    "c_XX_mm2", "c_XY_mm2", "c_XZ_mm2", "c_YY_mm2", "c_YZ_mm2", "c_ZZ_mm2",
+    "cov_HH_mm2", "cov_EH_mm2", "cov_NH_mm2",
+    "c_across_common_mm2", "c_across_along_common_mm2", "c_along_common_mm2",
+]
+
+
+def _covariance_columns(survey, out, b, cov, az_b, kb, rows, g, gi, kk, k_row):
+    """Full covariances: alignment frame (X across, Y along, Z up, ground), map (grid),
+    common line (ground).  Geodetic rows get their diagonal geodetic covariance."""
+    nb = len(out["id"])
+    for c in COVARIANCE_COLUMNS:
+        out[c] = np.full(nb, np.nan)
+    for c, (i, j) in zip(COVARIANCE_COLUMNS[:6], [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2),
+                                                  (2, 2)]):
+        out[c][b] = cov[:, i, j]
+    aE, aN, rE, rN = frames.axes_from_azimuth(az_b)
+    T = np.zeros((len(b), 3, 3))
+    T[:, 0, 0], T[:, 0, 1] = kb * rE, kb * aE
+    T[:, 1, 0], T[:, 1, 1] = kb * rN, kb * aN
+    T[:, 2, 2] = 1.0
+    Cm = T @ cov @ np.swapaxes(T, -1, -2)
+    out["cov_EE_mm2"][b], out["cov_EN_mm2"][b], out["cov_NN_mm2"][b] = (
+        Cm[:, 0, 0], Cm[:, 0, 1], Cm[:, 1, 1])
+    out["cov_HH_mm2"][b], out["cov_EH_mm2"][b], out["cov_NH_mm2"][b] = (
+        Cm[:, 2, 2], Cm[:, 0, 2], Cm[:, 1, 2])
+    out["m_dH_mm"][b] = np.sqrt(Cm[:, 2, 2])
+    # geodetic rows (stations, targets, controls): diagonal, plan isotropic
+    out["cov_HH_mm2"][rows] = g.m_H[gi] ** 2
+    out["cov_EH_mm2"][rows] = 0.0
+    out["cov_NH_mm2"][rows] = 0.0
+    # common line: map (grid) -> common frame (ground), per profile
+    bm = survey.benchmarks
+    bi = survey.benchmark_index()
+    for p in survey.profiles:
+        sel = np.flatnonzero(bm.profile == p.id)
+        i0, i1 = bi[p.common_line[0]], bi[p.common_line[1]]
+        az = frames.grid_azimuth(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
+        cE, cN, qE, qN = frames.axes_from_azimuth(az)
+        k = k_row[sel]
+        ee, en, nn = (out["cov_EE_mm2"][sel], out["cov_EN_mm2"][sel],
+                      out["cov_NN_mm2"][sel])
+        # across = (dE qE + dN qN)/k, along = (dE cE + dN cN)/k
+        out["c_across_common_mm2"][sel] = (qE * qE * ee + 2 * qE * qN * en + qN * qN * nn) / k ** 2
+        out["c_along_common_mm2"][sel] = (cE * cE * ee + 2 * cE * cN * en + cN * cN * nn) / k ** 2
+        out["c_across_along_common_mm2"][sel] = (qE * cE * ee + (qE * cN + qN * cE) * en
+                                                 + qN * cN * nn) / k ** 2
 
 
 def _meta(survey, geo, method, corrected, sigma, alpha, plates, warnings):

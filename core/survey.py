@@ -31,7 +31,7 @@ __all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
 
 FORMATS = ("profileshift/1",)
 ROLE_TARGET, ROLE_CONTROL, ROLE_BENCHMARK = 0, 1, 2
-METHODS = ("rigorous", "paper")   # "adjusted" joins when core/adjustment.py exists
+METHODS = ("rigorous", "paper", "adjusted")
 
 
 @dataclass(frozen=True)
@@ -97,6 +97,7 @@ class Pointings:
     px: np.ndarray            # mm, current minus reference plate
     pz: np.ndarray
     rows: np.ndarray          # row numbers in the source table
+    key2: np.ndarray = None   # (g * n_plates_max + k) * 2 + backward: grouping key
 
     def __len__(self):
         return len(self.g)
@@ -133,7 +134,11 @@ class Survey:
 
     # ---- look-ups -------------------------------------------------------
     def benchmark_index(self):
-        return {bid: i for i, bid in enumerate(self.benchmarks.id)}
+        """{benchmark id: row} (built once)."""
+        idx = self.__dict__.get("_bindex")
+        if idx is None:
+            idx = self.__dict__["_bindex"] = {bid: i for i, bid in enumerate(self.benchmarks.id)}
+        return idx
 
     @property
     def n_plates_max(self):
@@ -554,7 +559,9 @@ def build_survey(data, tables, source="", meta=None):
             what = "control" if ap_r[gs[li]] == ROLE_CONTROL else "benchmark"
             raise bt.error(f"{what} '{ids[b]}' is photographed in {a.id} but has no pointings "
                            f"in {pt.name}", b, "alignment")
-    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers)
+    P = max(len(p) for p in plates)
+    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers,
+                    (g_code * P + k_code) * 2 + (~fwd))
     return Survey(name, crs, epochs, f, tuple(profiles), tuple(alignments), bm, geo, tap, poi,
                   tol, method, tuple(plates), ap_a, ap_b, ap_r, source=str(source),
                   table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
