@@ -4,12 +4,14 @@ An interrupted run leaves either the previous file or the new one, never a
 broken file.  Inputs are never overwritten.
 """
 
+import errno
 import os
+import shutil
 import tempfile
 
 from .errors import SurveyError
 
-__all__ = ["prepare_outdir", "write_atomic", "check_not_input"]
+__all__ = ["prepare_outdir", "write_atomic", "check_not_input", "AtomicBatch"]
 
 
 def check_not_input(path, inputs):
@@ -71,3 +73,109 @@ def _remove(p):
         os.unlink(p)
     except OSError:
         pass
+
+
+_BATCH_PREFIX = ".profileshift-"
+_BATCH_SUFFIX = ".part"
+
+
+class AtomicBatch:
+    """Several outputs written as one: all to a hidden staging folder, then renamed.
+
+    Every file is written under its final name into ``OUTDIR/.profileshift-
+    <pid>-XXXX.part/`` (same file system, so the renames are atomic; writers
+    that need the extension, like GDAL's, see it).  :meth:`commit` renames the
+    finished files into ``OUTDIR``; any error before it (a full disk, an
+    interrupt) removes the staging folder and leaves every previous output as
+    it was.  Staging folders left by a killed process are removed by the next
+    batch in the same folder.  Use as a context manager::
+
+        with AtomicBatch(outdir) as batch:
+            batch.write("results.csv", text)
+            batch.write("results.gpkg", lambda tmp_path: ...)
+        # committed here; on an exception nothing was renamed
+    """
+
+    def __init__(self, outdir):
+        self.outdir = os.path.abspath(outdir)
+        _remove_stale(self.outdir)
+        try:
+            self.tmpdir = tempfile.mkdtemp(prefix=f"{_BATCH_PREFIX}{os.getpid()}-",
+                                           suffix=_BATCH_SUFFIX, dir=self.outdir)
+        except OSError as e:
+            raise SurveyError(f"cannot write in the output folder ({e.strerror or e})",
+                              outdir) from None
+        self.names = []
+
+    def path(self, name):
+        """Staging path of output ``name`` (for writers that make several files)."""
+        return os.path.join(self.tmpdir, name)
+
+    def write(self, name, writer):
+        """Write output ``name``: ``writer(staging_path)``, or bytes / str (UTF-8)."""
+        tmp = self.path(name)
+        try:
+            if callable(writer):
+                writer(tmp)
+            else:
+                data = writer.encode("utf-8") if isinstance(writer, str) else writer
+                with open(tmp, "wb") as fh:
+                    fh.write(data)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+        except OSError as e:
+            raise SurveyError(f"cannot write the output ({e.strerror or e})",
+                              os.path.join(self.outdir, name)) from None
+        self.names.append(name)
+
+    def staged(self):
+        """Names of the files now in the staging folder."""
+        return sorted(os.listdir(self.tmpdir))
+
+    def commit(self):
+        """Rename every staged file to its final name; remove the staging folder."""
+        for name in self.staged():
+            os.replace(os.path.join(self.tmpdir, name), os.path.join(self.outdir, name))
+        os.rmdir(self.tmpdir)
+
+    def abort(self):
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            try:
+                self.commit()
+            except OSError as e:
+                self.abort()
+                raise SurveyError(f"cannot write the output ({e.strerror or e})",
+                                  self.outdir) from None
+        else:
+            self.abort()
+        return False
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except OSError as e:
+        return e.errno == errno.EPERM
+    return True
+
+
+def _remove_stale(outdir):
+    try:
+        names = os.listdir(outdir)
+    except OSError:
+        return
+    for n in names:
+        if not (n.startswith(_BATCH_PREFIX) and n.endswith(_BATCH_SUFFIX)):
+            continue
+        try:
+            pid = int(n[len(_BATCH_PREFIX):].split("-", 1)[0])
+        except ValueError:
+            continue
+        if pid != os.getpid() and not _pid_alive(pid):
+            shutil.rmtree(os.path.join(outdir, n), ignore_errors=True)

@@ -83,14 +83,27 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True):
     grid_scale = 1.0
     if check_crs:
         grid_scale = survey_grid_scale(survey)
-    return survey, reduce_survey(survey, method=method, grid_scale=grid_scale,
-                                 progress=progress)
+    res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress)
+    if check_crs:
+        _crs_lineage(survey, res)
+    return survey, res
+
+
+def _crs_lineage(survey, res):
+    """Meridian convergence and factors at the site (and per alignment) into the meta."""
+    from .crs import site_factors, site_report
+    bm = survey.benchmarks
+    res.meta["crs_site"] = site_report(survey.crs, bm.E, bm.N, bm.H)
+    for a in res.meta["alignments"]:
+        f = site_factors(survey.crs, [sum(a["E"]) / 2], [sum(a["N"]) / 2])
+        a["convergence_deg"] = float(f["convergence_deg"][0])
+        a["true_azimuth_deg"] = (a["azimuth_deg"] + a["convergence_deg"]) % 360.0
 
 
 def survey_grid_scale(survey):
     """Check the survey CRS (pyproj) and return the combined factor per alignment."""
     import numpy as np
-    from .crs import check_projected_metres, site_factors
+    from .crs import check_survey_crs, site_factors
     bm = survey.benchmarks
     line = None
     text_path = survey.source
@@ -102,7 +115,7 @@ def survey_grid_scale(survey):
                     break
     except OSError:
         pass
-    check_projected_metres(survey.crs, (os.path.basename(survey.source), line, "crs"))
+    check_survey_crs(survey.crs, bm.E, bm.N, (os.path.basename(survey.source), line, "crs"))
     if survey.options.get("grid_scale") is not None:
         return float(survey.options["grid_scale"])
     if not survey.alignments:
@@ -120,10 +133,12 @@ def _run(args, path):
     from .atomic import prepare_outdir, write_atomic
     progress = None
     try:
-        from .outputs import progress_bar
-        progress = progress_bar(args)
+        from .outputs import check_output_arguments, progress_bar
     except ImportError:
         pass
+    else:
+        check_output_arguments(args)
+        progress = progress_bar(args)
     survey, res = load_and_reduce(path, args.method, progress)
     outdir = args.output
     inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
@@ -144,6 +159,16 @@ def _run(args, path):
             print(f"{a['id']}: {a['station']} -> {a['target']}, {a['length_m']:.2f} m, "
                   f"orientation {a['orientation']}, pointing precision "
                   f"px {a['sigma_px_mm'] * 1000:.1f} um, pz {a['sigma_pz_mm'] * 1000:.1f} um")
+            if "convergence_deg" in a:
+                print(f"{a['id']}: grid azimuth {a['azimuth_deg']:.4f} deg, true azimuth "
+                      f"{a['true_azimuth_deg']:.4f} deg, combined grid factor "
+                      f"{a['grid_scale']:.8f}")
+        cs = res.meta.get("crs_site")
+        if cs:
+            print(f"CRS {cs['crs']} ({cs['crs_name']}) at lon {cs['lon']:.5f}, lat "
+                  f"{cs['lat']:.5f}: scale {cs['scale']:.8f}, height factor "
+                  f"{cs['height_factor']:.8f}, combined {cs['combined']:.8f}, meridian "
+                  f"convergence {cs['convergence_deg']:+.5f} deg (true = grid + convergence)")
     _say(args, f"{survey.name}: {len(res)} benchmarks, method {res.meta['method']}, epochs "
                f"{survey.epochs[0]} -> {survey.epochs[1]}")
     for w in written:

@@ -8,7 +8,8 @@ import numpy as np
 
 from .errors import SurveyError
 
-__all__ = ["check_projected_metres", "site_factors", "EARTH_RADIUS_M"]
+__all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
+           "site_lonlat", "EARTH_RADIUS_M"]
 
 EARTH_RADIUS_M = 6371000.0
 
@@ -79,3 +80,59 @@ def site_factors(crs, E, N, H=None):
                                                                  + np.asarray(H, float))
     return dict(scale=scale, convergence_deg=np.asarray(fac.meridian_convergence),
                 height_factor=hf, combined=scale * hf, lon=lon, lat=lat)
+
+
+def site_lonlat(crs, E, N):
+    """Longitude and latitude (degrees) of the centre of ``E, N``, or None.
+
+    Works for any CRS pyproj reads, geographic ones included (``E`` is then
+    taken as the longitude, ``always_xy``); None when the centre does not
+    transform to a valid position (e.g. coordinates that do not fit the CRS).
+    """
+    pyproj = _pyproj()
+    try:
+        c = pyproj.CRS.from_user_input(crs)
+        e, n = float(np.nanmean(np.asarray(E, float))), float(np.nanmean(np.asarray(N, float)))
+        tr = pyproj.Transformer.from_crs(c, "EPSG:4326", always_xy=True)
+        lon, lat = tr.transform(e, n)
+    except Exception:  # noqa: BLE001 - any failure just means "no hint"
+        return None
+    if not (np.isfinite(lon) and np.isfinite(lat) and -180 <= lon <= 180 and -90 <= lat <= 90):
+        return None
+    return float(lon), float(lat)
+
+
+def check_survey_crs(crs, E, N, where=None):
+    """:func:`check_projected_metres` whose error names the UTM zone of the site."""
+    try:
+        return check_projected_metres(crs, where)
+    except SurveyError as e:
+        if "unknown CRS" in e.message:
+            raise
+        ll = site_lonlat(crs, E, N)
+        if ll is None:
+            raise
+    return check_projected_metres(crs, where, ll)
+
+
+def site_report(crs, E, N, H=None):
+    """CRS facts at the centre of the site, for the lineage and ``--verbose``.
+
+    Returns
+    -------
+    dict
+        ``crs`` (as given), ``crs_name``, ``lon``/``lat`` (degrees) of the
+        centre, ``scale`` (point scale factor), ``height_factor``
+        (R / (R + H) at the mean height), ``combined`` (their product: ground =
+        grid / combined), ``convergence_deg`` (meridian convergence: the angle
+        from true north to grid north, clockwise positive, so that true
+        azimuth = grid azimuth + convergence).
+    """
+    pyproj = _pyproj()
+    E, N = np.asarray(E, float), np.asarray(N, float)
+    Hm = None if H is None else [float(np.nanmean(np.asarray(H, float)))]
+    f = site_factors(crs, [float(np.nanmean(E))], [float(np.nanmean(N))], Hm)
+    return dict(crs=str(crs), crs_name=pyproj.CRS.from_user_input(crs).name,
+                lon=float(f["lon"][0]), lat=float(f["lat"][0]), scale=float(f["scale"][0]),
+                height_factor=float(f["height_factor"][0]), combined=float(f["combined"][0]),
+                convergence_deg=float(f["convergence_deg"][0]))

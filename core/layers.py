@@ -1,0 +1,239 @@
+"""Geometry of the map layers as plain coordinate arrays (numpy only).
+
+One formula in one place: the GeoPackage writer (:mod:`.gpkg`), the pictures
+(:mod:`.pictures`) and the QGIS plugin (which has neither shapely nor
+geopandas) all build their geometries from these functions.
+
+Units: positions in metres of the survey's projected CRS (grid), shifts and
+their covariances in millimetres (grid, as in the ``dE_mm``/``dN_mm``
+result columns).  An *exaggeration* ``x`` draws a shift of ``d`` mm as a
+line of ``x * d / 1000`` map metres: the tip of a vector is
+``E + x * dE_mm / 1000, N + x * dN_mm / 1000``.
+"""
+
+import math
+
+import numpy as np
+
+from .significance import error_ellipse
+
+__all__ = ["vector_lines", "vector_tips", "choose_exaggeration", "nice_number",
+           "error_ellipses", "ellipse_parameters", "alignment_lines", "profile_lines",
+           "variance_along", "LAYER_NAMES"]
+
+#: layer names, in drawing order (bottom first)
+LAYER_NAMES = ("profiles", "alignments", "ellipses", "vectors", "benchmarks")
+
+
+def _f(a):
+    return np.asarray(a, dtype=float)
+
+
+def vector_tips(E, N, dE_mm, dN_mm, exaggeration):
+    """Tips ``(E_tip, N_tip)`` of the exaggerated shift vectors (metres)."""
+    x = _check_exaggeration(exaggeration)
+    return _f(E) + x * _f(dE_mm) / 1000.0, _f(N) + x * _f(dN_mm) / 1000.0
+
+
+def vector_lines(E, N, dE_mm, dN_mm, exaggeration):
+    """Shift vectors as two-point lines.
+
+    Parameters
+    ----------
+    E, N : array_like, shape (n,)
+        Reference positions, map metres.
+    dE_mm, dN_mm : array_like, shape (n,)
+        Horizontal shifts (grid mm).
+    exaggeration : float
+        Drawing factor (> 0).
+
+    Returns
+    -------
+    ndarray, shape (n, 2, 2)
+        ``[i, 0] = (E, N)``, ``[i, 1] = (E, N) + exaggeration * shift / 1000``.
+        Rows with a NaN shift contain NaN.
+    """
+    E, N = _f(E), _f(N)
+    Et, Nt = vector_tips(E, N, dE_mm, dN_mm, exaggeration)
+    out = np.empty((E.shape[0], 2, 2))
+    out[:, 0, 0], out[:, 0, 1] = E, N
+    out[:, 1, 0], out[:, 1, 1] = Et, Nt
+    return out
+
+
+def _check_exaggeration(x):
+    x = float(x)
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"the exaggeration must be a finite number > 0, got {x!r}")
+    return x
+
+
+def nice_number(x):
+    """The 1-2-5 number (..., 0.5, 1, 2, 5, 10, 20, ...) nearest to ``x`` in log scale."""
+    x = float(x)
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"expected a positive number, got {x!r}")
+    e = math.floor(math.log10(x))
+    cands = [m * 10.0 ** k for k in (e - 1, e, e + 1) for m in (1.0, 2.0, 5.0)]
+    best = min(cands, key=lambda c: abs(math.log(c / x)))
+    return float(f"{best:.12g}")
+
+
+def choose_exaggeration(E, N, d_horizontal_mm, fraction=0.07, min_extent_m=10.0):
+    """Exaggeration that draws the largest shift as ``fraction`` of the site size.
+
+    The site size is the larger side of the bounding box of ``E, N`` (at least
+    ``min_extent_m``); the result is rounded to a 1-2-5 number, so the largest
+    vector is drawn at about 5-10 % of the site (``fraction`` 0.07).  Without
+    any finite non-zero shift the exaggeration is 1.
+    """
+    E, N, d = _f(E), _f(N), np.abs(_f(d_horizontal_mm))
+    ok = np.isfinite(E) & np.isfinite(N)
+    extent = min_extent_m
+    if ok.any():
+        extent = max(float(np.ptp(E[ok])), float(np.ptp(N[ok])), min_extent_m)
+    dmax = float(np.nanmax(d)) if np.isfinite(d).any() else 0.0
+    if not dmax > 0:
+        return 1.0
+    return nice_number(fraction * extent / (dmax / 1000.0))
+
+
+def _confidence_k(confidence, k_sigma):
+    if confidence is None:
+        return float(k_sigma)
+    c = float(confidence)
+    if not 0.0 < c < 1.0:
+        raise ValueError(f"confidence must be a probability in (0, 1), got {confidence!r}")
+    return float(k_sigma) * float(error_ellipse(np.eye(2), conf=c)[0])
+
+
+def ellipse_parameters(cov_EE, cov_EN, cov_NN, confidence=None, k_sigma=1.0):
+    """Semi-axes (mm) and major-axis grid azimuth (deg, [0, 180)) of error ellipses.
+
+    ``confidence`` None gives the standard (1-sigma) ellipse times ``k_sigma``;
+    a probability (e.g. 0.95) scales it by ``sqrt(chi2_p(2))`` (known variance).
+    The eigen-decomposition is :func:`profileshift.significance.error_ellipse`.
+    """
+    Q = np.empty(np.shape(cov_EE) + (2, 2))
+    Q[..., 0, 0], Q[..., 1, 1] = _f(cov_EE), _f(cov_NN)
+    Q[..., 0, 1] = Q[..., 1, 0] = _f(cov_EN)
+    bad = ~np.isfinite(Q).all(axis=(-2, -1))
+    Q[bad] = 0.0
+    a, b, az = error_ellipse(Q, conf=None)
+    k = _confidence_k(confidence, k_sigma)
+    a, b, az = k * np.asarray(a, float), k * np.asarray(b, float), np.asarray(az, float)
+    az = np.where(az >= 180.0, az - 180.0, az)   # -tiny % 180 rounds to 180.0 in float
+    a[bad] = b[bad] = az[bad] = np.nan
+    return a, b, az
+
+
+def error_ellipses(E_tip, N_tip, cov_EE, cov_EN, cov_NN, exaggeration, confidence=None,
+                   k_sigma=1.0, n_vertices=64):
+    """Error ellipses of the horizontal shifts, drawn at the vector tips.
+
+    Parameters
+    ----------
+    E_tip, N_tip : array_like, shape (n,)
+        Centres (the tips of the exaggerated vectors), map metres.
+    cov_EE, cov_EN, cov_NN : array_like, shape (n,)
+        Covariance of (dE, dN), mm^2.
+    exaggeration : float
+        The vectors' exaggeration: semi-axes are drawn ``exaggeration * a / 1000`` m.
+    confidence, k_sigma : see :func:`ellipse_parameters`.
+    n_vertices : int
+        Vertices of each ring (the ring is closed: ``n_vertices + 1`` points).
+
+    Returns
+    -------
+    rings : ndarray, shape (n, n_vertices + 1, 2)
+        Closed rings (first point repeated last); NaN where the covariance is not finite.
+    a_mm, b_mm : ndarray, shape (n,)
+        Semi-major and semi-minor axes of the (true size) ellipse, mm.
+    azimuth_deg : ndarray, shape (n,)
+        Grid azimuth of the major axis, degrees clockwise from grid north, [0, 180).
+    """
+    x = _check_exaggeration(exaggeration)
+    E_tip, N_tip = _f(E_tip), _f(N_tip)
+    a, b, az = ellipse_parameters(cov_EE, cov_EN, cov_NN, confidence, k_sigma)
+    t = np.linspace(0.0, 2.0 * np.pi, int(n_vertices) + 1)
+    t[-1] = 0.0                                            # exact closure
+    ct, st = np.cos(t), np.sin(t)
+    th = np.radians(az)[:, None]
+    uE, uN = np.sin(th), np.cos(th)                        # major axis (grid azimuth az)
+    vE, vN = np.cos(th), -np.sin(th)                       # minor axis, az + 90
+    sa, sb = (x * a / 1000.0)[:, None], (x * b / 1000.0)[:, None]
+    rings = np.empty((E_tip.shape[0], t.shape[0], 2))
+    rings[..., 0] = E_tip[:, None] + sa * ct * uE + sb * st * vE
+    rings[..., 1] = N_tip[:, None] + sa * ct * uN + sb * st * vN
+    return rings, a, b, az
+
+
+def variance_along(cov_EE, cov_EN, cov_NN, azimuth_deg):
+    """Variance of the shift component along the grid azimuth ``azimuth_deg`` (mm^2)."""
+    t = np.radians(_f(azimuth_deg))
+    s, c = np.sin(t), np.cos(t)
+    return _f(cov_EE) * s * s + 2.0 * _f(cov_EN) * s * c + _f(cov_NN) * c * c
+
+
+def _lines(items, keys):
+    coords = np.array([[[it["E"][0], it["N"][0]], [it["E"][1], it["N"][1]]] for it in items],
+                      dtype=float).reshape(len(items), 2, 2)
+    attrs = {k: [it.get(k) for it in items] for k in keys}
+    return coords, attrs
+
+
+def alignment_lines(meta):
+    """Partial alignments S -> O from ``Results.meta``.
+
+    Returns
+    -------
+    coords : ndarray, shape (n, 2, 2)
+        Station and target positions (map metres).
+    attrs : dict of lists
+        ``id, profile, station, target, controls`` (";"-joined),
+        ``length_m`` (ground), ``grid_length_m``, ``azimuth_deg`` (grid),
+        ``grid_scale``, ``orientation``, ``sigma_px_mm``, ``sigma_pz_mm``, and
+        ``convergence_deg``/``true_azimuth_deg`` where the CLI/plugin put the
+        meridian convergence into ``meta["crs_site"]``.
+    """
+    items = meta.get("alignments", [])
+    coords, attrs = _lines(items, ["id", "profile", "station", "target", "length_m",
+                                   "azimuth_deg", "grid_scale", "orientation",
+                                   "sigma_px_mm", "sigma_pz_mm"])
+    attrs["controls"] = [";".join(it.get("controls", [])) for it in items]
+    attrs["grid_length_m"] = list(np.hypot(coords[:, 1, 0] - coords[:, 0, 0],
+                                           coords[:, 1, 1] - coords[:, 0, 1]))
+    _true_azimuth(meta, attrs, [it.get("convergence_deg") for it in items])
+    return coords, attrs
+
+
+def profile_lines(meta):
+    """Common lines of the profiles from ``Results.meta``.
+
+    Returns
+    -------
+    coords : ndarray, shape (n, 2, 2)
+    attrs : dict of lists
+        ``id, first, last, length_m`` (grid length of the common line, m),
+        ``azimuth_deg`` (grid) and, with the convergence known,
+        ``convergence_deg``/``true_azimuth_deg``.
+    """
+    items = meta.get("profiles", [])
+    coords, attrs = _lines(items, ["id", "length_m", "azimuth_deg"])
+    attrs["first"] = [it["common_line"][0] for it in items]
+    attrs["last"] = [it["common_line"][1] for it in items]
+    _true_azimuth(meta, attrs, [None] * len(items))
+    return coords, attrs
+
+
+def _true_azimuth(meta, attrs, own):
+    site = meta.get("crs_site") or {}
+    g = site.get("convergence_deg")
+    if g is None and all(v is None for v in own):
+        return
+    conv = [float(v if v is not None else g) for v in own]
+    attrs["convergence_deg"] = conv
+    # true (geodetic) azimuth = grid azimuth + convergence (PROJ's sign: the angle
+    # from true north to grid north, clockwise positive)
+    attrs["true_azimuth_deg"] = [(float(a) + c) % 360.0 for a, c in zip(attrs["azimuth_deg"],
+                                                                        conv)]
