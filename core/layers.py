@@ -122,7 +122,6 @@ def ellipse_parameters(cov_EE, cov_EN, cov_NN, confidence=None, k_sigma=1.0):
     a, b, az = error_ellipse(Q, conf=None)
     k = _confidence_k(confidence, k_sigma)
     a, b, az = k * np.asarray(a, float), k * np.asarray(b, float), np.asarray(az, float)
-    az = np.where(az >= 180.0, az - 180.0, az)   # -tiny % 180 rounds to 180.0 in float
     a[bad] = b[bad] = az[bad] = np.nan
     return a, b, az
 

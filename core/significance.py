@@ -335,6 +335,7 @@ def error_ellipse(Q, conf=0.95, dof=np.inf):
     else:
         k = np.sqrt(2.0 * f_ppf(conf, 2, dof))
     az = np.degrees(0.5 * np.arctan2(2.0 * qen, qnn - qee)) % 180.0
+    az = np.where(az >= 180.0, 0.0, az)     # -tiny % 180 rounds up to 180.0 in floats
     return k * np.sqrt(l1), k * np.sqrt(l2), az
 
 

@@ -309,6 +309,9 @@ def build_survey(data, tables, source="", meta=None):
     """
     meta = meta or _Meta(data, os.path.basename(source) or "survey", None)
     fmt = data.get("format", "profileshift/1")
+    if fmt == "profileshift/2":
+        raise meta.error("this is a multi-epoch survey (format profileshift/2): reduce it "
+                         "with 'profileshift epochs'", "format")
     if fmt not in FORMATS:
         raise meta.error(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}",
                          "format")
