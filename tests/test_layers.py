@@ -75,7 +75,10 @@ def test_error_ellipses_against_covariance(sE, sN, rho, ex, conf):
     # every vertex lies on p' Q^-1 p = k^2 (p: true-size mm offset from the tip)
     p = (rings[0] - [1000.0, 2000.0]) * 1000.0 / ex
     q = np.einsum("ij,jk,ik->i", p, np.linalg.inv(Q), p)
-    np.testing.assert_allclose(q, k2, rtol=1e-7)
+    # vertices are stored as absolute map metres: their float64 rounding (eps * 2000 m)
+    # moves a vertex by d mm true size, and q by about 2 d / b relative on a thin ellipse
+    d = 4 * np.finfo(float).eps * 2000.0 * 1000.0 / ex
+    np.testing.assert_allclose(q, k2, rtol=1e-9 + 2 * d / (b[0] / math.sqrt(k2)))
     # axes: eigenvalues of Q; major axis along the eigenvector of the larger one
     w, V = np.linalg.eigh(Q)
     np.testing.assert_allclose([a[0] ** 2, b[0] ** 2], [k2 * w[1], k2 * w[0]], rtol=1e-7,
