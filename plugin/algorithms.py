@@ -2,15 +2,24 @@
 
 ``ALGORITHMS`` lists QgsProcessingAlgorithm subclasses (the classes, not
 instances); ``ProfileShiftProvider.loadAlgorithms`` instantiates each one.
-Add an algorithm by writing ``plugin/alg_<name>.py`` (pattern: QGIS's
+One algorithm per file ``plugin/alg_<name>.py`` (pattern: QGIS's
 ``processing/algs/qgis/HubDistancePoints.py``: parameter keys as class
 constants, ``parameterAsSource``/``parameterAsSink``, ``feedback.isCanceled()``
 and ``setProgress``, ``QgsProcessingException`` for user errors; the numbers
-come from ``..core``) and appending its class here.  tests/qgis checks that
-every listed algorithm is registered and shows up in ``qgis_process list``.
+come from ``..core``).  tests/qgis checks that every listed algorithm is
+registered and shows up in ``qgis_process list``.  Ids are fixed once released.
 """
 
-# Filled in by the algorithms' author, e.g.:
-#   from .alg_common_line import CommonLineAlgorithm
-#   ALGORITHMS = [CommonLineAlgorithm]
-ALGORITHMS = []
+from .alg_accuracy_planning import AccuracyPlanningAlgorithm
+from .alg_benchmark_shifts import BenchmarkShiftsAlgorithm
+from .alg_common_line import CommonLineAlgorithm
+from .alg_displacement_vectors import DisplacementVectorsAlgorithm
+from .alg_run_survey import RunSurveyAlgorithm
+
+ALGORITHMS = [
+    BenchmarkShiftsAlgorithm,
+    CommonLineAlgorithm,
+    DisplacementVectorsAlgorithm,
+    AccuracyPlanningAlgorithm,
+    RunSurveyAlgorithm,
+]

@@ -1,0 +1,196 @@
+#!/usr/bin/env python3
+"""Bench: 10^5 benchmarks through profileshift:benchmarkshifts to a GeoPackage
+versus native:geometrybyexpression making the same number of line features
+from the same benchmarks layer to a GeoPackage, measured in one run.
+
+Run with Debian's python3 (QGIS 3.22):
+    QT_QPA_PLATFORM=offscreen /usr/bin/python3 bench/bench_plugin.py [--alignments 1000]
+
+The synthetic survey: A alignments side by side (default 100), each a station, a target
+150 m away and 998 photographed benchmarks between them (100 000
+benchmarks), 2 plates x forward/backward pointings (399 600 parallax rows),
+geodetic shifts of stations and targets, taped along-line shifts.  The inputs
+are GeoPackage layers; the shifts algorithm writes the benchmarks and vectors
+layers (the compared geometrybyexpression run writes one line layer).
+"""
+
+import argparse
+import importlib
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _layer(path, name, header, columns, types, points=None, crs="EPSG:32635"):
+    from qgis.core import (QgsFeature, QgsField, QgsGeometry, QgsPointXY, QgsVectorFileWriter,
+                           QgsVectorLayer, QgsCoordinateTransformContext)
+    from qgis.PyQt.QtCore import QVariant
+    uri = ("Point?crs=%s" % crs) if points is not None else "None"
+    mem = QgsVectorLayer(uri, name, "memory")
+    mem.dataProvider().addAttributes([QgsField(h, types.get(h, QVariant.String)) for h in header])
+    mem.updateFields()
+    n = len(columns[0])
+    cols = [c.tolist() if hasattr(c, "tolist") else list(c) for c in columns]
+    feats = []
+    for i in range(n):
+        f = QgsFeature(mem.fields())
+        f.setAttributes([c[i] for c in cols])
+        if points is not None:
+            f.setGeometry(QgsGeometry.fromPointXY(QgsPointXY(points[0][i], points[1][i])))
+        feats.append(f)
+    mem.dataProvider().addFeatures(feats)
+    opts = QgsVectorFileWriter.SaveVectorOptions()
+    opts.driverName = "GPKG"
+    opts.layerName = name
+    err = QgsVectorFileWriter.writeAsVectorFormatV2(mem, str(path), QgsCoordinateTransformContext(),
+                                                    opts)
+    assert err[0] == QgsVectorFileWriter.NoError, err
+    layer = QgsVectorLayer(str(path), name, "ogr")
+    assert layer.isValid()
+    return layer
+
+
+def make_survey(folder, A, per=98, seed=1):
+    from qgis.PyQt.QtCore import QVariant
+    D = QVariant.Double
+    rng = np.random.default_rng(seed)
+    L = 150.0
+    E0, N0 = 350000.0 + 20.0 * np.arange(A), np.full(A, 5420000.0)
+    ids, prof, al, E, N, H = [], [], [], [], [], []
+    st, tg = [], []
+    for a in range(A):
+        s, t = "S%d" % a, "O%d" % a
+        st.append(s)
+        tg.append(t)
+        ids += [s, t]
+        prof += ["P%d" % (a // 100)] * 2
+        al += ["", ""]
+        E += [E0[a], E0[a]]
+        N += [N0[a], N0[a] + L]
+        H += [600.0, 600.0]
+        d = np.linspace(5.0, L - 5.0, per)
+        ids += ["B%d_%d" % (a, i) for i in range(per)]
+        prof += ["P%d" % (a // 100)] * per
+        al += ["A%d" % a] * per
+        E += list(E0[a] + rng.uniform(-2, 2, per))
+        N += list(N0[a] + d)
+        H += list(599.0 + rng.uniform(-1, 1, per))
+    n = len(ids)
+    bench = _layer(folder / "benchmarks.gpkg", "benchmarks", ["id", "profile", "alignment", "E_m",
+                                                              "N_m", "H_m"],
+                   [ids, prof, al, np.array(E), np.array(N), np.array(H)],
+                   {"E_m": D, "N_m": D, "H_m": D}, points=(E, N))
+    gids = st + tg
+    z = np.zeros(len(gids))
+    geod = _layer(folder / "geodetic.gpkg", "geodetic", ["id", "dE_mm", "dN_mm", "dH_mm",
+                                                         "m_plan_mm", "m_H_mm"],
+                  [gids, rng.normal(0, 2, len(gids)), rng.normal(0, 2, len(gids)), z, z + 0.5,
+                   z + 0.5], {k: D for k in ("dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm")})
+    bids = [i for i, a in zip(ids, al) if a]
+    tap = _layer(folder / "taping.gpkg", "taping", ["id", "d_along_mm", "m_along_mm"],
+                 [bids, rng.normal(0, 10, len(bids)), np.full(len(bids), 2.0)],
+                 {"d_along_mm": D, "m_along_mm": D})
+    pa, pp, pi, ps, px, pz = [], [], [], [], [], []
+    for a in range(A):
+        pts = [tg[a]] + ["B%d_%d" % (a, i) for i in range(per)]
+        for plate in (1, 2):
+            for pid in pts:
+                for pas in ("F", "B"):
+                    pa.append("A%d" % a)
+                    pp.append(plate)
+                    pi.append(pid)
+                    ps.append(pas)
+    m = len(pa)
+    # forward and backward pointings 2 micrometres apart (well inside the tolerance)
+    px = np.repeat(rng.normal(0, 0.05, m // 2), 2) + rng.normal(0, 0.002, m)
+    pz = np.repeat(rng.normal(0, 0.05, m // 2), 2) + rng.normal(0, 0.002, m)
+    par = _layer(folder / "parallaxes.gpkg", "parallaxes", ["alignment", "plate", "id", "pass",
+                                                            "px_mm", "pz_mm"],
+                 [pa, pp, pi, ps, px, pz], {"plate": QVariant.Int, "px_mm": D, "pz_mm": D})
+    from qgis.core import QgsVectorLayer
+    rows = [["A%d" % a, "P%d" % (a // 100), st[a], tg[a], "", 1.5, 0.0, 0.0] for a in range(A)]
+    keys = ["id", "profile", "station", "target", "controls", "instrument_height_m",
+            "instrument_height_change_mm", "focal_length_change_mm"]
+    cols = [list(c) for c in zip(*rows)]
+    alig = _layer(folder / "alignments.gpkg", "alignments", keys, cols,
+                  {k: D for k in keys[5:]})
+    return dict(benchmarks=bench, geodetic=geod, taping=tap, parallaxes=par, alignments=alig,
+                n=n, n_parallaxes=m)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--alignments", type=int, default=100)
+    ap.add_argument("--per", type=int, default=998, help="photographed benchmarks per alignment")
+    ap.add_argument("--all-layers", action="store_true",
+                    help="also write ellipses, alignments and profiles")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from qgis.core import QgsApplication, QgsVectorLayer
+    app = QgsApplication([], False)
+    app.initQgis()
+    sys.path.append(os.path.join(QgsApplication.pkgDataPath(), "python", "plugins"))
+    from processing.core.Processing import Processing
+    Processing.initialize()
+    import processing
+    sys.path.insert(0, str(ROOT.parent))
+    plugin = importlib.import_module(ROOT.name).classFactory(None)
+    plugin.initProcessing()
+    tmp = Path(tempfile.mkdtemp(prefix="profileshift-bench-"))
+    try:
+        t0 = time.perf_counter()
+        data = make_survey(tmp, args.alignments, args.per)
+        print("survey: %d benchmarks, %d parallax rows (built in %.1f s)" % (
+            data["n"], data["n_parallaxes"], time.perf_counter() - t0))
+        params = {"BENCHMARKS": data["benchmarks"], "PARALLAXES": data["parallaxes"],
+                  "GEODETIC": data["geodetic"], "TAPING": data["taping"],
+                  "ALIGNMENT_TABLE": data["alignments"], "FOCAL_LENGTH": 190.0,
+                  "REFERENCE_EPOCH": "2000-01-01", "CURRENT_EPOCH": "2001-01-01",
+                  "EXAGGERATION": 100.0,
+                  "OUTPUT": str(tmp / "out_benchmarks.gpkg"),
+                  "VECTORS": str(tmp / "out_vectors.gpkg")}
+        if args.all_layers:
+            params.update(ELLIPSES=str(tmp / "out_ellipses.gpkg"),
+                          ALIGNMENTS=str(tmp / "out_alignments.gpkg"),
+                          PROFILES=str(tmp / "out_profiles.gpkg"))
+        t0 = time.perf_counter()
+        if os.environ.get("PROFILESHIFT_PROFILE"):
+            import cProfile
+            import pstats
+            prof = cProfile.Profile()
+            prof.runcall(processing.run, "profileshift:benchmarkshifts", dict(params,
+                         OUTPUT=str(tmp / "p1.gpkg"), VECTORS=str(tmp / "p2.gpkg")))
+            pstats.Stats(prof).sort_stats("cumtime").print_stats(30)
+            t0 = time.perf_counter()
+        processing.run("profileshift:benchmarkshifts", params)
+        t_shifts = time.perf_counter() - t0
+        n_out = QgsVectorLayer(str(tmp / "out_vectors.gpkg"), "v", "ogr").featureCount()
+        t0 = time.perf_counter()
+        processing.run("native:geometrybyexpression", {
+            "INPUT": data["benchmarks"], "OUTPUT_GEOMETRY": 1, "WITH_Z": False, "WITH_M": False,
+            "EXPRESSION": "make_line($geometry, translate($geometry, 0.1, 0.1))",
+            "OUTPUT": str(tmp / "out_lines.gpkg")})
+        t_native = time.perf_counter() - t0
+        n_native = QgsVectorLayer(str(tmp / "out_lines.gpkg"), "l", "ogr").featureCount()
+        print("profileshift:benchmarkshifts  %7.2f s  (%d benchmark points + %d vectors%s)" % (
+            t_shifts, data["n"], n_out, ", + ellipses, alignments, profiles" if args.all_layers
+            else ""))
+        print("native:geometrybyexpression   %7.2f s  (%d lines)" % (t_native, n_native))
+        print("ratio %.2f (goal <= 1.5)" % (t_shifts / t_native))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        plugin.unload()
+        Processing.deinitialize()
+        app.exitQgis()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

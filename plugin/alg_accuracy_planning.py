@@ -1,0 +1,246 @@
+"""Accuracy planning (profileshift:accuracyplanning)."""
+
+import numpy as np
+from qgis.core import (
+    QgsField,
+    QgsFields,
+    QgsGeometry,
+    QgsProcessing,
+    QgsProcessingException,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterNumber,
+    QgsWkbTypes,
+)
+from qgis.PyQt.QtCore import QVariant
+
+from ..core import accuracy_plan
+from ..core.errors import SurveyError
+from .common import (
+    Canceled,
+    ProfileShiftAlgorithm,
+    attribute_rows,
+    check_projected_metres,
+    geometries,
+    progress_callback,
+    qgis_factors,
+    source_name,
+    transform_to,
+    write_features,
+)
+
+POINT_FIELDS = ("alignment", "distance_m", "offset_m", "mp_dX_mm", "mp_dZ_mm", "m_along_mm",
+                "mp_dX_control_mm", "mp_dZ_control_mm", "control_distance_m", "relative_dX")
+CONTROL_FIELDS = ("alignment", "control_distance_m", "max_mp_dX_mm", "max_mp_dZ_mm",
+                  "rms_mp_dX_mm", "rms_mp_dZ_mm")
+
+
+def _fields(names):
+    fields = QgsFields()
+    for n in names:
+        fields.append(QgsField(n, QVariant.String if n == "alignment" else QVariant.Double))
+    return fields
+
+
+class AccuracyPlanningAlgorithm(ProfileShiftAlgorithm):
+    GROUP = "Planning"
+    GROUP_ID = "planning"
+
+    INPUT = "INPUT"
+    STEP = "STEP"
+    START = "START"
+    FOCAL_LENGTH = "FOCAL_LENGTH"
+    INSTRUMENT_HEIGHT = "INSTRUMENT_HEIGHT"
+    SIGMA_PARALLAX = "SIGMA_PARALLAX"
+    N_PLATES = "N_PLATES"
+    M_PLAN = "M_PLAN"
+    M_H = "M_H"
+    M_CONTROL = "M_CONTROL"
+    TAPING_RATIO = "TAPING_RATIO"
+    CONTROL_DISTANCE = "CONTROL_DISTANCE"
+    EVALUATE_CONTROLS = "EVALUATE_CONTROLS"
+    TARGET_CRS = "TARGET_CRS"
+    OUTPUT = "OUTPUT"
+    CONTROLS = "CONTROLS"
+
+    def name(self):
+        return "accuracyplanning"
+
+    def displayName(self):  # noqa: N802 (QGIS's name)
+        return self.tr("Accuracy planning")
+
+    def shortHelpString(self):  # noqa: N802 (QGIS's name)
+        return self.tr("""
+<p>A-priori standard errors m_dX (across) and m_dZ (height) of benchmarks along planned
+alignments, before any plate is exposed: to decide where to split a long profile into
+partial alignments and which benchmark to take as the control point. The errors are
+those the reduction reports (mp_dX_mm, mp_dZ_mm) for a survey of that geometry: the same
+accuracy formulas, propagated from the pointing precision, the geodetic errors of the
+station S and target O (centring included), the control's error and the taping.</p>
+<h3>Inputs</h3>
+<ul>
+<li><b>Planned alignments</b>: a line layer, each line from the station S to the target O
+(first to last vertex; Z, if present, as heights). A layer in another CRS is reprojected
+to the output CRS (projected, metres; default: the layer's).</li>
+<li>Candidate benchmarks every <i>step</i> metres from S (the first at <i>start</i>).</li>
+<li>Focal length (mm), instrument height (m), pointing precision of a pass mean in px and
+pz (mm), plate pairs, geodetic standard errors of S and O (plan per axis and height, mm),
+of the control (0: as S and O), taping 1 : N of the distance.</li>
+<li>Control at distance (m): the candidate nearest to it is the control (0: none).</li>
+</ul>
+<h3>Outputs</h3>
+<ul><li><b>Planned benchmarks</b> (points): distance_m from S (ground), mp_dX_mm, mp_dZ_mm
+without control, mp_*_control_mm with the chosen control, relative_dX = distance /
+mp_dX (the 1 : N the seeds quote).</li>
+<li><b>Control choice</b> (points): for each candidate taken as the control, the largest
+and RMS a-priori errors of the other benchmarks.</li></ul>
+""")
+
+    def initAlgorithm(self, config=None):  # noqa: N802 (QGIS's name)
+        D = QgsProcessingParameterNumber.Double
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.INPUT, self.tr("Planned alignments (lines S -> O)"),
+            [QgsProcessing.TypeVectorLine]))
+        for key, label, default, lo in (
+                (self.STEP, "Benchmark spacing (m)", 20.0, 0.01),
+                (self.START, "First benchmark at (m from S, 0 = one spacing)", 0.0, 0.0),
+                (self.FOCAL_LENGTH, "Focal length (mm)", 190.0, 1.0),
+                (self.INSTRUMENT_HEIGHT, "Instrument height (m)", 1.5, 0.0),
+                (self.SIGMA_PARALLAX, "Pointing precision px, pz (mm)", 0.005, 0.0),
+                (self.M_PLAN, "Geodetic error of S and O, plan per axis (mm)", 0.5, 0.0),
+                (self.M_H, "Geodetic error of S and O, height (mm)", 0.5, 0.0),
+                (self.M_CONTROL, "Geodetic error of the control (mm, 0 = as S and O)", 0.0, 0.0),
+                (self.TAPING_RATIO, "Taping precision 1 : N", 10000.0, 1.0),
+                (self.CONTROL_DISTANCE, "Control at distance (m from S, 0 = no control)", 0.0,
+                 0.0)):
+            self.addParameter(QgsProcessingParameterNumber(key, self.tr(label), D, default,
+                                                           False, lo))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.N_PLATES, self.tr("Plate pairs"), QgsProcessingParameterNumber.Integer, 8,
+            False, 2))
+        self.addParameter(QgsProcessingParameterBoolean(
+            self.EVALUATE_CONTROLS, self.tr("Evaluate every candidate as the control"), True))
+        self.addParameter(QgsProcessingParameterCrs(
+            self.TARGET_CRS, self.tr("Output CRS (default: the layer's)"), optional=True))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT, self.tr("Planned benchmarks"), QgsProcessing.TypeVectorPoint))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.CONTROLS, self.tr("Control choice"), QgsProcessing.TypeVectorPoint,
+            optional=True, createByDefault=True))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
+        try:
+            return self._process(parameters, context, feedback)
+        except (SurveyError, ValueError) as e:
+            raise QgsProcessingException(str(e))
+        except Canceled:
+            raise QgsProcessingException(self.tr("Canceled: no output written"))
+
+    def _process(self, parameters, context, feedback):
+        src = self.parameterAsSource(parameters, self.INPUT, context)
+        if src is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
+        crs = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
+        if not crs.isValid():
+            crs = src.sourceCrs()
+        check_projected_metres(crs, "planned alignments")
+        tr = transform_to(src.sourceCrs(), crs, context)
+        num = {k: self.parameterAsDouble(parameters, k, context) for k in (
+            self.STEP, self.START, self.FOCAL_LENGTH, self.INSTRUMENT_HEIGHT, self.SIGMA_PARALLAX,
+            self.M_PLAN, self.M_H, self.M_CONTROL, self.TAPING_RATIO, self.CONTROL_DISTANCE)}
+        n_plates = self.parameterAsInt(parameters, self.N_PLATES, context)
+        evaluate = self.parameterAsBool(parameters, self.EVALUATE_CONTROLS, context) and \
+            parameters.get(self.CONTROLS) is not None
+        id_index = src.fields().indexOf("id")
+        lines = []
+        for feat in src.getFeatures():
+            g = QgsGeometry(feat.geometry())
+            if g.isEmpty():
+                continue
+            if tr is not None:
+                g.transform(tr)
+            v = list(g.vertices())
+            if len(v) < 2:
+                continue
+            z = QgsWkbTypes.hasZ(g.wkbType())
+            S = (v[0].x(), v[0].y(), v[0].z() if z else 0.0)
+            O = (v[-1].x(), v[-1].y(), v[-1].z() if z else 0.0)
+            aid = str(feat[id_index]) if id_index >= 0 else str(feat.id())
+            lines.append((aid, S, O))
+        if not lines:
+            raise QgsProcessingException(f"{source_name(src, 'planned alignments')}: no line "
+                                         "with two or more vertices")
+        kw = dict(instrument_height_m=num[self.INSTRUMENT_HEIGHT],
+                  sigma_parallax_mm=num[self.SIGMA_PARALLAX], n_plates=n_plates,
+                  m_plan_mm=num[self.M_PLAN], m_H_mm=num[self.M_H],
+                  m_control_mm=num[self.M_CONTROL] or None,
+                  taping_ratio=num[self.TAPING_RATIO])
+        pts = {n: [] for n in POINT_FIELDS}
+        pxy, ctl = [], {n: [] for n in CONTROL_FIELDS}
+        cxy = []
+        for j, (aid, S, O) in enumerate(lines):
+            lo, hi = 100.0 * j / len(lines), 100.0 * (j + 1) / len(lines)
+            if feedback.isCanceled():
+                raise Canceled()
+            E, N, H, d = accuracy_plan.points_along(S, O, num[self.STEP],
+                                                    num[self.START] or None)
+            if not len(E):
+                feedback.pushInfo(f"{aid}: no candidate benchmark between S and O")
+                continue
+            mid = ((S[0] + O[0]) / 2, (S[1] + O[1]) / 2, (S[2] + O[2]) / 2)
+            k = qgis_factors(crs, [mid[0]], [mid[1]], [mid[2]], context)["combined"][0]
+            p = accuracy_plan.plan(num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k, **kw)
+            c_at = num[self.CONTROL_DISTANCE]
+            if c_at > 0:
+                c = int(np.argmin(np.abs(p["distance_m"] - c_at)))
+                pc = accuracy_plan.plan(num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k,
+                                        control=c, **kw)
+                cd = float(p["distance_m"][c])
+            else:
+                pc = {"mp_dX_mm": np.full(len(E), np.nan), "mp_dZ_mm": np.full(len(E), np.nan)}
+                cd = np.nan
+            n = len(E)
+            pts["alignment"] += [aid] * n
+            pts["distance_m"] += list(p["distance_m"])
+            pts["offset_m"] += list(p["offset_m"])
+            pts["mp_dX_mm"] += list(p["mp_dX_mm"])
+            pts["mp_dZ_mm"] += list(p["mp_dZ_mm"])
+            pts["m_along_mm"] += list(p["m_along_mm"])
+            pts["mp_dX_control_mm"] += list(pc["mp_dX_mm"])
+            pts["mp_dZ_control_mm"] += list(pc["mp_dZ_mm"])
+            pts["control_distance_m"] += [cd] * n
+            with np.errstate(divide="ignore", invalid="ignore"):
+                pts["relative_dX"] += list(p["distance_m"] * 1000.0 / p["mp_dX_mm"])
+            pxy += list(zip(E, N))
+            feedback.setProgress(lo + 0.2 * (hi - lo))
+            if evaluate:
+                cc = accuracy_plan.plan_controls(
+                    num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k,
+                    progress=progress_callback(feedback, lo + 0.2 * (hi - lo), hi), **kw)
+                ctl["alignment"] += [aid] * n
+                ctl["control_distance_m"] += list(p["distance_m"])
+                for name in CONTROL_FIELDS[2:]:
+                    ctl[name] += list(cc[name])
+                cxy += list(zip(E, N))
+        specs = [(self.OUTPUT, _fields(POINT_FIELDS), QgsWkbTypes.Point, crs, None)]
+        if evaluate:
+            specs.append((self.CONTROLS, _fields(CONTROL_FIELDS), QgsWkbTypes.Point, crs, None))
+        sinks = self.open_sinks(parameters, context, specs)
+        try:
+            for key, cols, xy, names in ((self.OUTPUT, pts, pxy, POINT_FIELDS),
+                                         (self.CONTROLS, ctl, cxy, CONTROL_FIELDS)):
+                if key not in sinks:
+                    continue
+                arrays = {n: np.asarray(cols[n], dtype=object if n == "alignment" else float)
+                          for n in names}
+                write_features(sinks.get(key), _fields(names), attribute_rows(arrays, names),
+                               geometries(np.asarray(xy, float).reshape(-1, 2), "point"),
+                               None, 100, 100)
+        except Canceled:
+            sinks.discard()
+            raise
+        out = sinks.results()
+        sinks.close()
+        return out

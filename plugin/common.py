@@ -1,0 +1,480 @@
+"""What the algorithms share: layers to core tables, QGIS's CRS facts, fast
+feature sinks from core columns, styles, progress and cancellation.
+
+No numbers are computed here beyond unit conversions of QGIS's answers: the
+formulas live in ``..core`` (frames, layers, gridscale, reduction).
+"""
+
+import os
+
+import numpy as np
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsCoordinateTransform,
+    QgsFeature,
+    QgsFeatureRequest,
+    QgsFeatureSink,
+    QgsField,
+    QgsFields,
+    QgsGeometry,
+    QgsPoint,
+    QgsPointXY,
+    QgsProcessingAlgorithm,
+    QgsProcessingException,
+    QgsProcessingLayerPostProcessorInterface,
+    QgsProject,
+    QgsUnitTypes,
+    QgsVectorLayer,
+)
+from qgis.PyQt.QtCore import QCoreApplication, QVariant
+from qgis.PyQt.QtGui import QIcon
+
+from ..core import gridscale
+from ..core.errors import SurveyError
+from ..core.tables import RawTable
+
+PLUGIN_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ICON_PATH = os.path.join(PLUGIN_DIR, "resources", "icon.svg")
+STYLE_DIR = os.path.join(PLUGIN_DIR, "core", "data", "styles")
+CHUNK = 5000
+
+
+class Canceled(Exception):
+    """Raised inside a computation when the user cancels."""
+
+
+def style_path(layer_name):
+    """QML of one of the project's layers ('benchmarks', 'vectors', ...), or None."""
+    for folder in (STYLE_DIR, os.path.join(PLUGIN_DIR, "resources", "styles")):
+        path = os.path.join(folder, layer_name + ".qml")
+        if os.path.isfile(path):
+            return path
+    return None
+
+
+class StylePostProcessor(QgsProcessingLayerPostProcessorInterface):
+    """Applies a QML style to an output layer when QGIS loads it."""
+
+    _alive = []  # QGIS does not own the post-processors: keep them referenced
+
+    def __init__(self, qml):
+        super().__init__()
+        self.qml = qml
+
+    def postProcessLayer(self, layer, context, feedback):  # noqa: N802 (QGIS's name)
+        if isinstance(layer, QgsVectorLayer) and self.qml:
+            layer.loadNamedStyle(self.qml)
+            layer.triggerRepaint()
+
+    @classmethod
+    def create(cls, qml):
+        pp = cls(qml)
+        cls._alive.append(pp)
+        return pp
+
+
+class ProfileShiftAlgorithm(QgsProcessingAlgorithm):
+    """Base class: icon, group, translation, sinks with cleanup on cancel."""
+
+    GROUP = "Displacements"
+    GROUP_ID = "displacements"
+
+    def tr(self, text):
+        return QCoreApplication.translate("ProfileShift", text)
+
+    def createInstance(self):  # noqa: N802 (QGIS's name)
+        return type(self)()
+
+    def group(self):
+        return self.tr(self.GROUP)
+
+    def groupId(self):  # noqa: N802 (QGIS's name)
+        return self.GROUP_ID
+
+    def icon(self):
+        return QIcon(ICON_PATH)
+
+    def svgIconPath(self):  # noqa: N802 (QGIS's name)
+        return ICON_PATH
+
+    def helpUrl(self):  # noqa: N802 (QGIS's name)
+        return "https://github.com/profileshift/profileshift"
+
+    # ---- sinks ---------------------------------------------------------
+    def open_sinks(self, parameters, context, specs):
+        """Create the sinks named in ``specs`` [(key, fields, wkb_type, crs, style)].
+
+        Returns a :class:`Sinks` (only the outputs the user asked for).
+        """
+        sinks = Sinks(context)
+        for key, fields, wkb, crs, style in specs:
+            new = [p for p in _destination_files(parameters.get(key), context)
+                   if not os.path.exists(p)]
+            sink, dest = self.parameterAsSink(parameters, key, context, fields, wkb, crs)
+            if sink is None:
+                continue
+            sinks.add(key, sink, dest, new)
+            qml = style_path(style) if style else None
+            if qml and context.willLoadLayerOnCompletion(dest):
+                context.layerToLoadOnCompletionDetails(dest).setPostProcessor(
+                    StylePostProcessor.create(qml))
+        return sinks
+
+
+def _destination_files(value, context):
+    """File paths an output value names (to remove them again on cancel)."""
+    try:
+        from qgis.core import QgsProcessingOutputLayerDefinition
+        if isinstance(value, QgsProcessingOutputLayerDefinition):
+            value = value.sink.valueAsString(context.expressionContext())[0]
+    except Exception:  # noqa: BLE001 - no path known: nothing to clean
+        return []
+    if not isinstance(value, str) or not value or value.startswith(("memory:", "TEMPORARY")):
+        return []
+    path = value.split("|")[0]
+    if path.lower().startswith("ogr:"):
+        return []
+    return [path]
+
+
+class Sinks:
+    """The open sinks of one run; ``discard`` removes everything written."""
+
+    def __init__(self, context):
+        self.context = context
+        self.sinks = {}
+        self.dest = {}
+        self.new_files = []
+
+    def add(self, key, sink, dest, new_files):
+        self.sinks[key] = sink
+        self.dest[key] = dest
+        self.new_files.extend(new_files)
+
+    def __contains__(self, key):
+        return key in self.sinks
+
+    def get(self, key):
+        return self.sinks.get(key)
+
+    def close(self):
+        for key in list(self.sinks):
+            sink = self.sinks.pop(key)
+            try:
+                sink.flushBuffer()
+            except Exception:  # noqa: BLE001
+                pass
+            del sink
+
+    def discard(self):
+        """Close every sink and remove what it wrote (new files, temporary layers)."""
+        self.sinks.clear()
+        store = self.context.temporaryLayerStore()
+        for dest in self.dest.values():
+            if store.mapLayer(dest) is not None:
+                store.removeMapLayer(dest)
+        import gc
+        gc.collect()
+        for path in set(self.new_files):
+            for p in (path, path + "-wal", path + "-shm", path + "-journal"):
+                if os.path.exists(p):
+                    try:
+                        os.remove(p)
+                    except OSError:
+                        pass
+        self.dest.clear()
+
+    def results(self):
+        return dict(self.dest)
+
+
+def progress_callback(feedback, lo, hi):
+    """callable(fraction) for the core: sets progress in [lo, hi] and raises
+    :class:`Canceled` once the user cancels."""
+
+    def tick(fraction):
+        if feedback is not None:
+            if feedback.isCanceled():
+                raise Canceled()
+            feedback.setProgress(lo + (hi - lo) * float(fraction))
+
+    return tick
+
+
+def survey_exception(error):
+    """The CLI's one-line message as a QgsProcessingException."""
+    return QgsProcessingException(str(error))
+
+
+# ---- input ----------------------------------------------------------------
+
+def source_name(source, fallback):
+    try:
+        name = source.sourceName()
+    except Exception:  # noqa: BLE001
+        name = ""
+    return name or fallback
+
+
+def _clean_column(col):
+    kinds = set(map(type, col))
+    if kinds <= {str, float, int, bool, type(None)}:
+        return col
+    out = []
+    for v in col:
+        if isinstance(v, QVariant):
+            out.append(None if v.isNull() else v.value())
+        elif v is None or isinstance(v, (str, float, int)):
+            out.append(v)
+        elif hasattr(v, "toString"):
+            out.append(v.toString(*(() if not hasattr(v, "toPyDate") else ("yyyy-MM-dd",))))
+        else:
+            out.append(str(v))
+    return out
+
+
+def table_from_source(source, name, feedback=None, with_xy=False, transform=None):
+    """A core RawTable from a feature source; row numbers are the feature ids
+    (for a CSV opened with the delimited-text provider: its line numbers, as
+    in the CLI's messages).  With ``with_xy`` also returns the point
+    coordinates (transformed with ``transform``) as two arrays."""
+    fields = source.fields()
+    header = [f.name() for f in fields]
+    request = QgsFeatureRequest()
+    if not with_xy:
+        request.setFlags(QgsFeatureRequest.NoGeometry)
+    rows, fids, xs, ys = [], [], [], []
+    for i, feat in enumerate(source.getFeatures(request)):
+        if i % CHUNK == 0 and feedback is not None and feedback.isCanceled():
+            raise Canceled()
+        rows.append(feat.attributes())
+        fids.append(feat.id())
+        if with_xy:
+            g = feat.geometry()
+            if g is None or g.isEmpty():
+                xs.append(np.nan)
+                ys.append(np.nan)
+            else:
+                if transform is not None:
+                    g = QgsGeometry(g)
+                    g.transform(transform)
+                p = g.constGet()
+                p = p if hasattr(p, "x") else g.centroid().constGet()
+                xs.append(p.x())
+                ys.append(p.y())
+    if rows:
+        cols = [_clean_column(list(c)) for c in zip(*rows)]
+        # a GeoPackage's primary key "fid" is the row number, not a survey column
+        keep = [j for j, h in enumerate(header) if h.lower() != "fid"]
+        if len(keep) < len(header):
+            cols = [cols[j] for j in keep]
+        rows = [list(r) for r in zip(*cols)]
+    header = [h for h in header if h.lower() != "fid"]
+    table = RawTable.from_rows(name, header, rows, np.asarray(fids, dtype=np.int64))
+    if with_xy:
+        return table, np.asarray(xs, float), np.asarray(ys, float)
+    return table
+
+
+# ---- CRS ------------------------------------------------------------------
+
+def crs_label(crs):
+    return crs.authid() or crs.toWkt()
+
+
+def check_projected_metres(crs, what="benchmark coordinates"):
+    """QgsProcessingException unless ``crs`` is projected with metre units
+    (the CLI's rule; its message)."""
+    label = crs_label(crs) if crs.isValid() else ""
+    if not crs.isValid():
+        raise QgsProcessingException(f"unknown CRS {label!r}: expected a projected CRS in "
+                                     "metres such as EPSG:32635")
+    if crs.isGeographic():
+        raise QgsProcessingException(f"CRS {label!r} ({crs.description()}) is not projected: "
+                                     f"{what} must be in a projected CRS in metres (e.g. the "
+                                     "UTM zone of the site)")
+    if crs.mapUnits() != QgsUnitTypes.DistanceMeters:
+        raise QgsProcessingException(
+            f"CRS {label!r} ({crs.description()}) has axis units "
+            f"{QgsUnitTypes.toString(crs.mapUnits())}: expected metres")
+
+
+def transform_to(source_crs, dest_crs, context):
+    """QgsCoordinateTransform, or None when the CRSs are the same."""
+    if not source_crs.isValid() or not dest_crs.isValid() or source_crs == dest_crs:
+        return None
+    return QgsCoordinateTransform(source_crs, dest_crs, context.transformContext())
+
+
+def qgis_factors(crs, E, N, H=None, context=None):
+    """QGIS's projection factors at grid points: dict of arrays like
+    ``core.crs.site_factors`` (combined, scale, height_factor, convergence_deg,
+    lon, lat), combined with ``core.gridscale.combined_factor``."""
+    geo_id = crs.geographicCrsAuthId() or "EPSG:4326"
+    geographic = QgsCoordinateReferenceSystem(geo_id)
+    tc = context.transformContext() if context is not None else QgsProject.instance().transformContext()
+    tr = QgsCoordinateTransform(crs, geographic, tc)
+    E, N = np.atleast_1d(np.asarray(E, float)), np.atleast_1d(np.asarray(N, float))
+    lon, lat, mer, par, conv = (np.empty(len(E)) for _ in range(5))
+    for i in range(len(E)):
+        p = tr.transform(QgsPointXY(float(E[i]), float(N[i])))
+        f = crs.factors(QgsPoint(p.x(), p.y()))
+        if not f.isValid():
+            raise QgsProcessingException(
+                f"CRS {crs_label(crs)!r}: QGIS cannot compute its scale factors at E {E[i]:.3f}, "
+                f"N {N[i]:.3f} (coordinates outside the projection?)")
+        lon[i], lat[i] = p.x(), p.y()
+        mer[i], par[i], conv[i] = f.meridionalScale(), f.parallelScale(), f.meridianConvergence()
+    combined, scale, hf = gridscale.combined_factor(mer, par, H)
+    return dict(combined=combined, scale=scale, height_factor=hf, convergence_deg=conv,
+                lon=lon, lat=lat)
+
+
+def survey_grid_scale(survey, crs, context):
+    """Combined grid factor per alignment (as the CLI) and the CRS lineage
+    function to apply to the results: (k, add_lineage(results))."""
+    if survey.options.get("grid_scale") is not None:
+        k = float(survey.options["grid_scale"])
+    else:
+        E, N, H = gridscale.alignment_sites(survey)
+        k = qgis_factors(crs, E, N, H, context)["combined"]
+        if not survey.alignments:
+            k = float(k[0])
+
+    def add_lineage(results):
+        bm = survey.benchmarks
+        c = gridscale.site_centre(bm.E, bm.N, bm.H)
+        f = qgis_factors(crs, c[0], c[1], c[2], context)
+        site = dict(crs=survey.crs, crs_name=crs.description(), lon=float(f["lon"][0]),
+                    lat=float(f["lat"][0]), scale=float(f["scale"][0]),
+                    height_factor=float(f["height_factor"][0]),
+                    combined=float(f["combined"][0]), convergence_deg=float(f["convergence_deg"][0]))
+        al = results.meta.get("alignments", [])
+        conv = []
+        if al:
+            mE = [sum(a["E"]) / 2 for a in al]
+            mN = [sum(a["N"]) / 2 for a in al]
+            conv = qgis_factors(crs, mE, mN, None, context)["convergence_deg"]
+        gridscale.add_crs_lineage(results.meta, site, conv)
+        return results
+
+    return k, add_lineage
+
+
+# ---- output ---------------------------------------------------------------
+
+def fields_for(columns, names=None):
+    """QgsFields for core columns (float -> Double, int -> LongLong, else String)."""
+    fields = QgsFields()
+    for name in names or list(columns):
+        a = np.asarray(columns[name])
+        if a.dtype.kind == "f":
+            fields.append(QgsField(name, QVariant.Double))
+        elif a.dtype.kind in "iu":
+            fields.append(QgsField(name, QVariant.LongLong))
+        elif a.dtype.kind == "b":
+            fields.append(QgsField(name, QVariant.Bool))
+        else:
+            fields.append(QgsField(name, QVariant.String))
+    return fields
+
+
+def column_values(a):
+    """A Python list for feature attributes (NaN -> None)."""
+    a = np.asarray(a)
+    if a.dtype.kind == "f":
+        bad = ~np.isfinite(a)
+        if bad.any():
+            out = a.astype(object)
+            out[bad] = None
+            return out.tolist()
+        return a.tolist()
+    if a.dtype.kind in "iub":
+        return a.tolist()
+    return [None if v is None else str(v) for v in a.tolist()]
+
+
+def attribute_rows(columns, names):
+    cols = [column_values(columns[n]) for n in names]
+    return [list(r) for r in zip(*cols)] if cols else []
+
+
+def _wkb_buffer(coords, polygon):
+    """WKB of n lines (or single-ring polygons) of m vertices: (bytes, size)."""
+    coords = np.ascontiguousarray(coords, dtype="<f8")
+    n, m = coords.shape[0], coords.shape[1]
+    if polygon:
+        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("r", "<u4"), ("n", "<u4"),
+                       ("xy", "<f8", (m, 2))])
+    else:
+        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("n", "<u4"), ("xy", "<f8", (m, 2))])
+    arr = np.zeros(n, dtype=dt)
+    arr["bo"] = 1
+    arr["t"] = 3 if polygon else 2
+    if polygon:
+        arr["r"] = 1
+    arr["n"] = m
+    arr["xy"] = coords
+    return arr.tobytes(), dt.itemsize
+
+
+def geometries(coords, kind):
+    """QgsGeometry list from core coordinate arrays.
+
+    kind: 'point' (coords [n, 2]), 'line' ([n, m, 2]) or 'polygon' ([n, m, 2],
+    closed rings).  Rows with any NaN get an empty geometry.
+    """
+    coords = np.asarray(coords, float)
+    n = coords.shape[0]
+    ok = np.isfinite(coords).all(axis=tuple(range(1, coords.ndim))) if coords.ndim > 1 \
+        else np.zeros(n, dtype=bool)
+    out = []
+    if kind == "point":
+        for i in range(n):
+            out.append(QgsGeometry(QgsPoint(coords[i, 0], coords[i, 1])) if ok[i] else QgsGeometry())
+        return out
+    buf, size = _wkb_buffer(np.nan_to_num(coords), kind == "polygon")
+    for i in range(n):
+        g = QgsGeometry()
+        if ok[i]:
+            g.fromWkb(buf[i * size:(i + 1) * size])
+        out.append(g)
+    return out
+
+
+def write_features(sink, fields, rows, geoms, feedback, lo, hi):
+    """Add features in chunks, with progress in [lo, hi]; raises Canceled."""
+    if sink is None:
+        return
+    n = len(rows)
+    for start in range(0, n, CHUNK):
+        if feedback is not None and feedback.isCanceled():
+            raise Canceled()
+        feats = []
+        for i in range(start, min(n, start + CHUNK)):
+            f = QgsFeature(fields)
+            f.setAttributes(rows[i])
+            if geoms is not None:
+                f.setGeometry(geoms[i])
+            feats.append(f)
+        if not sink.addFeatures(feats, QgsFeatureSink.FastInsert):
+            raise QgsProcessingException("could not write features: " + str(
+                sink.lastError() if hasattr(sink, "lastError") else ""))
+        if feedback is not None and n:
+            feedback.setProgress(lo + (hi - lo) * min(n, start + CHUNK) / n)
+
+
+def check_fields(source, names, layer_label):
+    """SurveyError-style message for a missing field of an input layer."""
+    present = [f.name() for f in source.fields()]
+    for n in names:
+        if n and n not in present:
+            raise QgsProcessingException(str(SurveyError(
+                f"missing column '{n}' (columns present: {', '.join(present) or 'none'})",
+                layer_label, 1, n)))
+
+
+def field_floats(source, names, feedback=None, transform=None, name="layer"):
+    """Numeric columns of ``source`` via the core's RawTable (same checks and
+    messages as the CSV reader), plus point coordinates: (table, E, N)."""
+    return table_from_source(source, name, feedback, with_xy=True, transform=transform)

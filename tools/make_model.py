@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""Build resources/models/profileshift_significant_shifts.model3 with QGIS's
+model API (run with Debian's /usr/bin/python3; QGIS 3.22).
+
+The model: "Run a survey file" -> "Displacement vectors from shifts" ->
+native:extractbyexpression keeping the vectors whose horizontal shift exceeds
+a threshold (mm) or k times its standard error (sqrt of the trace of the
+plan covariance).  Parameters: survey (file), threshold_mm, k_sigma,
+exaggeration.  Outputs: benchmarks, vectors, significant (selected vectors).
+
+Usage: QT_QPA_PLATFORM=offscreen /usr/bin/python3 tools/make_model.py [OUT.model3]
+"""
+
+import importlib
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "resources" / "models" / "profileshift_significant_shifts.model3"
+EXPRESSION = ("'\"d_horizontal_mm\" > ' || to_string(@threshold_mm) || "
+              "' OR \"d_horizontal_mm\" > ' || to_string(@k_sigma) || "
+              "' * sqrt(\"cov_EE_mm2\" + \"cov_NN_mm2\")'")
+
+
+def build_model():
+    from qgis.core import (
+        QgsProcessingModelAlgorithm,
+        QgsProcessingModelChildAlgorithm,
+        QgsProcessingModelChildParameterSource as Src,
+        QgsProcessingModelOutput,
+        QgsProcessingModelParameter,
+        QgsProcessingParameterFile,
+        QgsProcessingParameterNumber,
+    )
+    from qgis.PyQt.QtCore import QPointF
+
+    m = QgsProcessingModelAlgorithm("Significant benchmark shifts", "profileshift",
+                                    "profileshift_significant_shifts")
+    m.setHelpContent({
+        "ALG_DESC": "Template: reduce a survey file (profileshift/1), draw its displacement "
+                    "vectors and keep those larger than threshold_mm or than k_sigma times "
+                    "their standard error sqrt(cov_EE + cov_NN). Shifts are current minus "
+                    "reference epoch, mm.",
+        "survey": "survey.toml of the survey (format profileshift/1)",
+        "threshold_mm": "keep shifts larger than this (mm)",
+        "k_sigma": "... or larger than k_sigma standard errors",
+        "exaggeration": "vector exaggeration (0 = automatic)",
+    })
+    params = [
+        (QgsProcessingParameterFile("survey", "Survey file (survey.toml)",
+                                    QgsProcessingParameterFile.File, "toml"), 120),
+        (QgsProcessingParameterNumber("threshold_mm", "Threshold (mm)",
+                                      QgsProcessingParameterNumber.Double, 10.0, False, 0.0), 200),
+        (QgsProcessingParameterNumber("k_sigma", "Significance factor k (k sigma)",
+                                      QgsProcessingParameterNumber.Double, 3.0, False, 0.0), 280),
+        (QgsProcessingParameterNumber("exaggeration", "Vector exaggeration (0 = automatic)",
+                                      QgsProcessingParameterNumber.Double, 0.0, False, 0.0), 360),
+    ]
+    for p, x in params:
+        mp = QgsProcessingModelParameter(p.name())
+        mp.setPosition(QPointF(x, 60))
+        m.addModelParameter(p, mp)
+
+    run = QgsProcessingModelChildAlgorithm("profileshift:runsurvey")
+    run.setChildId("runsurvey")
+    run.setDescription("Run a survey file")
+    run.setPosition(QPointF(160, 180))
+    run.addParameterSources("SURVEY", [Src.fromModelParameter("survey")])
+    run.addParameterSources("METHOD", [Src.fromStaticValue(0)])
+    run.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
+    run.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
+    out = QgsProcessingModelOutput("benchmarks", "Benchmark shifts")
+    out.setChildOutputName("OUTPUT")
+    out.setChildId("runsurvey")
+    run.setModelOutputs({"benchmarks": out})
+    m.addChildAlgorithm(run)
+
+    vec = QgsProcessingModelChildAlgorithm("profileshift:displacementvectors")
+    vec.setChildId("vectors")
+    vec.setDescription("Displacement vectors from shifts")
+    vec.setPosition(QPointF(160, 280))
+    vec.addParameterSources("INPUT", [Src.fromChildOutput("runsurvey", "OUTPUT")])
+    vec.addParameterSources("MODE", [Src.fromStaticValue(0)])
+    vec.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
+    vec.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
+    for key, field in (("FIELD_DE", "dE_mm"), ("FIELD_DN", "dN_mm"), ("FIELD_COV_EE", "cov_EE_mm2"),
+                       ("FIELD_COV_EN", "cov_EN_mm2"), ("FIELD_COV_NN", "cov_NN_mm2")):
+        vec.addParameterSources(key, [Src.fromStaticValue(field)])
+    out = QgsProcessingModelOutput("vectors", "Displacement vectors")
+    out.setChildOutputName("VECTORS")
+    out.setChildId("vectors")
+    vec.setModelOutputs({"vectors": out})
+    m.addChildAlgorithm(vec)
+
+    sel = QgsProcessingModelChildAlgorithm("native:extractbyexpression")
+    sel.setChildId("significant")
+    sel.setDescription("Significant or large shifts")
+    sel.setPosition(QPointF(160, 380))
+    sel.addParameterSources("INPUT", [Src.fromChildOutput("vectors", "VECTORS")])
+    sel.addParameterSources("EXPRESSION", [Src.fromExpression(EXPRESSION)])
+    out = QgsProcessingModelOutput("significant", "Significant or large shifts")
+    out.setChildOutputName("OUTPUT")
+    out.setChildId("significant")
+    sel.setModelOutputs({"significant": out})
+    m.addChildAlgorithm(sel)
+    return m
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    target = Path(argv[0]) if argv else DEFAULT_OUT
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from qgis.core import QgsApplication
+
+    app = QgsApplication([], False)
+    app.initQgis()
+    sys.path.append(os.path.join(QgsApplication.pkgDataPath(), "python", "plugins"))
+    from processing.core.Processing import Processing
+
+    Processing.initialize()
+    # the repository root is the plugin folder: load it so the child algorithms resolve
+    sys.path.insert(0, str(ROOT.parent))
+    plugin = importlib.import_module(ROOT.name).classFactory(None)
+    plugin.initProcessing()
+    model = build_model()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if not model.toFile(str(target)):
+        print("could not write %s" % target, file=sys.stderr)
+        return 1
+    print(target)
+    plugin.unload()
+    Processing.deinitialize()
+    app.exitQgis()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
