@@ -78,7 +78,9 @@ def test_error_ellipses_against_covariance(sE, sN, rho, ex, conf):
     # vertices are stored as absolute map metres: their float64 rounding (eps * 2000 m)
     # moves a vertex by d mm true size, and q by about 2 d / b relative on a thin ellipse
     d = 4 * np.finfo(float).eps * 2000.0 * 1000.0 / ex
-    np.testing.assert_allclose(q, k2, rtol=1e-9 + 2 * d / (b[0] / math.sqrt(k2)))
+    # and inverting Q in this test costs eps * cond(Q) relative
+    tol = 1e-9 + 2 * d / (b[0] / math.sqrt(k2)) + 8 * np.finfo(float).eps * np.linalg.cond(Q)
+    np.testing.assert_allclose(q, k2, rtol=tol)
     # axes: eigenvalues of Q; major axis along the eigenvector of the larger one
     w, V = np.linalg.eigh(Q)
     np.testing.assert_allclose([a[0] ** 2, b[0] ** 2], [k2 * w[1], k2 * w[0]], rtol=1e-7,
