@@ -32,7 +32,7 @@ def _parser():
     def common(sp):
         sp.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                         help="output folder (created if missing)")
-        sp.add_argument("--method", choices=["rigorous", "paper"],
+        sp.add_argument("--method", choices=["rigorous", "paper", "adjusted"],
                         help="override the survey's [options] method")
         sp.add_argument("--overwrite", action="store_true",
                         help="replace existing outputs")
