@@ -365,8 +365,8 @@ def build_survey(data, tables, source="", meta=None):
     profiles = []
     for j, p in enumerate(prof_list):
         pid = _get(meta, p, "id", str, "profile", j)
-        members = [i for i in range(len(ids)) if bm.profile[i] == pid]
-        if not members:
+        members = np.flatnonzero(bm.profile == pid)
+        if not members.size:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
                              f"{bt.name}", "id", "profile", j)
         cl = p.get("common_line")
@@ -436,17 +436,25 @@ def build_survey(data, tables, source="", meta=None):
 
     # ---- alignment points ------------------------------------------------
     ap_a, ap_b, ap_r = [], [], []
+    # benchmarks grouped by their alignment column, once
+    b_order = np.argsort(bm.alignment.astype(str), kind="stable")
+    b_sorted = bm.alignment[b_order].astype(str)
     for j, a in enumerate(alignments):
-        ap_a.append(j); ap_b.append(bindex[a.target]); ap_r.append(ROLE_TARGET)
-        for c in a.controls:
-            ap_a.append(j); ap_b.append(bindex[c]); ap_r.append(ROLE_CONTROL)
-        for i in range(len(ids)):
-            if bm.alignment[i] == a.id and ids[i] not in a.controls:
-                if ids[i] in (a.station, a.target):
-                    raise bt.error(f"'{ids[i]}' is the station or target of {a.id}; leave "
-                                   "its alignment column empty", i, "alignment")
-                ap_a.append(j); ap_b.append(i); ap_r.append(ROLE_BENCHMARK)
-    ap_a, ap_b, ap_r = (np.array(v, dtype=np.int64) for v in (ap_a, ap_b, ap_r))
+        ap_a.append([j]); ap_b.append([bindex[a.target]]); ap_r.append([ROLE_TARGET])
+        cb = [bindex[c] for c in a.controls]
+        ap_a.append([j] * len(cb)); ap_b.append(cb); ap_r.append([ROLE_CONTROL] * len(cb))
+        lo, hi = np.searchsorted(b_sorted, a.id, "left"), np.searchsorted(b_sorted, a.id, "right")
+        mine = np.sort(b_order[lo:hi])
+        mine = mine[~np.isin(mine, cb)]
+        for special in (a.station, a.target):
+            hit = np.flatnonzero(mine == bindex[special])
+            if hit.size:
+                raise bt.error(f"'{special}' is the station or target of {a.id}; leave "
+                               "its alignment column empty", int(mine[hit[0]]), "alignment")
+        ap_a.append(np.full(mine.size, j)); ap_b.append(mine)
+        ap_r.append(np.full(mine.size, ROLE_BENCHMARK))
+    ap_a, ap_b, ap_r = (np.concatenate([np.asarray(x, dtype=np.int64) for x in v])
+                        if v else np.zeros(0, np.int64) for v in (ap_a, ap_b, ap_r))
     g_of = {(int(a), int(b)): g for g, (a, b) in enumerate(zip(ap_a, ap_b))}
 
     # ---- geodetic --------------------------------------------------------

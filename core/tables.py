@@ -70,7 +70,10 @@ class RawTable:
 
     def raw(self, column):
         j = self._index[column]
-        return [r[j] if j < len(r) else None for r in self.rows]
+        try:
+            return [r[j] for r in self.rows]
+        except IndexError:     # short rows: missing trailing cells are empty
+            return [r[j] if j < len(r) else None for r in self.rows]
 
     def strings(self, column, required=True):
         """Column as an array of stripped str; empty cells error if required."""
@@ -78,8 +81,17 @@ class RawTable:
             if required:
                 self.require(column)
             return np.array([""] * len(self.rows), dtype=object)
+        vals = self.raw(column)
+        if all(type(v) is str for v in vals):
+            # fast path: a column of str converts and strips in one call
+            arr = np.char.strip(np.array(vals, dtype=str)) if vals else np.array([], str)
+            empty = arr == ""
+            if required and empty.any():
+                raise self.error("expected a value, found an empty cell",
+                                 int(np.flatnonzero(empty)[0]), column)
+            return arr.astype(object)
         out = []
-        for i, v in enumerate(self.raw(column)):
+        for i, v in enumerate(vals):
             if _blank(v):
                 if required:
                     raise self.error("expected a value, found an empty cell", i, column)
