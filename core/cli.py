@@ -92,17 +92,16 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True):
 def _crs_lineage(survey, res):
     """Meridian convergence and factors at the site (and per alignment) into the meta."""
     from .crs import site_factors, site_report
+    from .gridscale import add_crs_lineage, alignment_sites
     bm = survey.benchmarks
-    res.meta["crs_site"] = site_report(survey.crs, bm.E, bm.N, bm.H)
-    for a in res.meta["alignments"]:
-        f = site_factors(survey.crs, [sum(a["E"]) / 2], [sum(a["N"]) / 2])
-        a["convergence_deg"] = float(f["convergence_deg"][0])
-        a["true_azimuth_deg"] = (a["azimuth_deg"] + a["convergence_deg"]) % 360.0
+    conv = []
+    if survey.alignments:
+        conv = site_factors(survey.crs, *alignment_sites(survey)[:2])["convergence_deg"]
+    add_crs_lineage(res.meta, site_report(survey.crs, bm.E, bm.N, bm.H), conv)
 
 
 def survey_grid_scale(survey):
     """Check the survey CRS (pyproj) and return the combined factor per alignment."""
-    import numpy as np
     from .crs import check_survey_crs, site_factors
     bm = survey.benchmarks
     line = None
@@ -118,15 +117,9 @@ def survey_grid_scale(survey):
     check_survey_crs(survey.crs, bm.E, bm.N, (os.path.basename(survey.source), line, "crs"))
     if survey.options.get("grid_scale") is not None:
         return float(survey.options["grid_scale"])
-    if not survey.alignments:
-        fac = site_factors(survey.crs, [bm.E.mean()], [bm.N.mean()], [bm.H.mean()])
-        return float(fac["combined"][0])
-    bi = survey.benchmark_index()
-    s = np.array([bi[a.station] for a in survey.alignments])
-    t = np.array([bi[a.target] for a in survey.alignments])
-    fac = site_factors(survey.crs, (bm.E[s] + bm.E[t]) / 2, (bm.N[s] + bm.N[t]) / 2,
-                       (bm.H[s] + bm.H[t]) / 2)
-    return fac["combined"]
+    from .gridscale import alignment_sites
+    k = site_factors(survey.crs, *alignment_sites(survey))["combined"]
+    return k if survey.alignments else float(k[0])
 
 
 def _run(args, path):
@@ -183,7 +176,11 @@ def main(argv=None):
         if args.command == "run":
             return _run(args, args.survey)
         if args.command == "demo":
-            return _run(args, demo_survey_path())
+            rc = _run(args, demo_survey_path())
+            if rc == 0:                       # and the four-series demo into OUT/epochs
+                from .epochs_cli import run_demo_epochs
+                rc = run_demo_epochs(args)
+            return rc
         if args.command == "check":
             from .survey import read_survey
             s = read_survey(args.survey)

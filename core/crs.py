@@ -11,7 +11,7 @@ from .errors import SurveyError
 __all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
            "site_lonlat", "EARTH_RADIUS_M"]
 
-EARTH_RADIUS_M = 6371000.0
+from .gridscale import EARTH_RADIUS_M, combined_factor  # noqa: E402  (one formula)
 
 
 def _pyproj():
@@ -75,11 +75,9 @@ def site_factors(crs, E, N, H=None):
     tr = pyproj.Transformer.from_crs(c, c.geodetic_crs, always_xy=True)
     lon, lat = tr.transform(np.asarray(E, float), np.asarray(N, float))
     fac = proj.get_factors(lon, lat)
-    scale = np.sqrt(np.asarray(fac.meridional_scale) * np.asarray(fac.parallel_scale))
-    hf = np.ones_like(scale) if H is None else EARTH_RADIUS_M / (EARTH_RADIUS_M
-                                                                 + np.asarray(H, float))
+    combined, scale, hf = combined_factor(fac.meridional_scale, fac.parallel_scale, H)
     return dict(scale=scale, convergence_deg=np.asarray(fac.meridian_convergence),
-                height_factor=hf, combined=scale * hf, lon=lon, lat=lat)
+                height_factor=hf, combined=combined, lon=lon, lat=lat)
 
 
 def site_lonlat(crs, E, N):

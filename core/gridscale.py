@@ -7,15 +7,16 @@ points :func:`alignment_sites` gives and combine them with
 :func:`combined_factor`, so the two front ends reduce with the same k.
 
 * point scale = sqrt(meridional * parallel) (conformal projections: equal);
-* height factor = R / (R + H) with R = :data:`.crs.EARTH_RADIUS_M`;
+* height factor = R / (R + H) with R = :data:`EARTH_RADIUS_M`;
 * combined k = point scale * height factor; ground distance = grid / k.
 """
 
 import numpy as np
 
-from .crs import EARTH_RADIUS_M
+__all__ = ["alignment_sites", "site_centre", "combined_factor", "add_crs_lineage",
+           "EARTH_RADIUS_M"]
 
-__all__ = ["alignment_sites", "site_centre", "combined_factor", "add_crs_lineage"]
+EARTH_RADIUS_M = 6371000.0    # mean radius for the height factor R / (R + H)
 
 
 def alignment_sites(survey):

@@ -219,7 +219,20 @@ def cut_ray(xr, zr, f, C, R, Yplane):
 # ---------------------------------------------------------------------------
 # 4. the reduction
 
-def reduce_survey(survey, method=None, grid_scale=1.0, progress=None):
+def reduce_survey(survey, method=None, grid_scale=1.0, progress=None, alpha=0.05):
+    """Reduce a survey to benchmark displacements, with their significance.
+
+    Every method's results get the significance columns of
+    :func:`.shift_significance.add_significance` (test of each shift against
+    its covariance at level ``alpha``, minimal detectable displacement, error
+    ellipse); see :func:`_reduce` for the parameters.
+    """
+    from .shift_significance import add_significance
+    res = _reduce(survey, method, grid_scale, progress)
+    return add_significance(res, alpha=alpha)
+
+
+def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     """Reduce a survey to benchmark displacements.
 
     Parameters
