@@ -4,9 +4,15 @@ Registered by :mod:`.cli` through :func:`add_command`.  Bad input prints one
 line and exits 2 (the caller's handler); nothing is written then.
 """
 
+import argparse
+import math
 import os
 
-__all__ = ["add_command", "demo_epochs_path", "run_epochs"]
+__all__ = ["add_command", "demo_epochs_path", "run_epochs", "write_epoch_outputs",
+           "run_demo_epochs", "DEMO_SUBDIR"]
+
+#: folder of ``profileshift demo -o OUT`` receiving the four-series demo
+DEMO_SUBDIR = "epochs"
 
 
 def demo_epochs_path():
@@ -21,8 +27,9 @@ def add_command(sub):
                        "velocities",
         description="Reduce every epoch of a survey (format profileshift/2; a profileshift/1 "
                     "file is a two-epoch series) against the reference epoch and the "
-                    "previous one, and write OUTDIR/series.csv, OUTDIR/velocities.csv and "
-                    "OUTDIR/history_<profile>.png.")
+                    "previous one, and write OUTDIR/series.csv, OUTDIR/velocities.csv, "
+                    "OUTDIR/epochs.gpkg (time-aware QGIS layers series, series_vectors, "
+                    "velocities) and OUTDIR/history_<profile>.png.")
     e.add_argument("survey", metavar="SURVEY.toml", nargs="?",
                    help="the survey file (omit with --demo)")
     e.add_argument("--demo", action="store_true",
@@ -33,6 +40,10 @@ def add_command(sub):
                    help="override the survey's [options] method")
     e.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     e.add_argument("--no-pictures", action="store_true", help="write no history pictures")
+    e.add_argument("--no-layers", action="store_true", help="write no epochs.gpkg")
+    e.add_argument("--scale", type=float, metavar="X",
+                   help="exaggeration of the shift vectors in epochs.gpkg (> 0; default: "
+                        "the largest shift of all epochs drawn at ~7%% of the site)")
     e.add_argument("--alpha", type=float, default=0.05,
                    help="level of the velocity test (default 0.05)")
     g = e.add_mutually_exclusive_group()
@@ -42,7 +53,6 @@ def add_command(sub):
 
 
 def run_epochs(args):
-    from .atomic import prepare_outdir, write_atomic
     from .cli import survey_grid_scale
     from .epochs import read_epoch_survey, reduce_epochs
     from .errors import SurveyError
@@ -50,29 +60,24 @@ def run_epochs(args):
         raise SurveyError("give either SURVEY.toml or --demo", None, None, None)
     if not 0 < args.alpha < 1:
         raise SurveyError(f"--alpha must lie between 0 and 1, got {args.alpha}")
+    scale = getattr(args, "scale", None)
+    if scale is not None and not (math.isfinite(scale) and scale > 0):
+        raise SurveyError(f"--scale: the exaggeration must be a number > 0, got {scale!r}")
+    if not getattr(args, "no_layers", False):
+        from .gpkg import need_libraries
+        need_libraries()
     path = demo_epochs_path() if args.demo else args.survey
     es = read_epoch_survey(path)
     for p in es.pairs:
         survey_grid_scale(p.survey)            # checks the CRS once per pair layout
     res = reduce_epochs(es, method=args.method, grid_scale=survey_grid_scale,
                         alpha=args.alpha)
-    profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [] if args.no_pictures else [f"history_{_safe(p)}.png" for p in profiles]
-    names = ["series.csv", "velocities.csv"] + pics
-    inputs = [os.path.abspath(path)] + list(es.table_paths.values())
-    out = args.output
-    prepare_outdir(out, names, args.overwrite, inputs)
-    written = []
-    for n, text in (("series.csv", res.series_csv_text()),
-                    ("velocities.csv", res.velocities_csv_text())):
-        write_atomic(os.path.join(out, n), text)
-        written.append(os.path.join(out, n))
-    if pics:
-        from .epochs_plot import history_figure
-        for pid, n in zip(profiles, pics):
-            target = os.path.join(out, n)
-            write_atomic(target, lambda tmp, pid=pid: history_figure(res, pid, tmp))
-            written.append(target)
+    written = write_epoch_outputs(res, args.output, inputs=[os.path.abspath(path)]
+                                  + list(es.table_paths.values()),
+                                  overwrite=args.overwrite,
+                                  pictures=not args.no_pictures,
+                                  layers=not getattr(args, "no_layers", False),
+                                  scale=getattr(args, "scale", None))
     say = (lambda *m: None) if args.quiet else print
     for w in res.meta["warnings"]:
         say(f"warning: {w}")
@@ -93,6 +98,52 @@ def run_epochs(args):
     for w in written:
         say(f"wrote {w}")
     return 0
+
+
+def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
+                        scale=None):
+    """Write series.csv, velocities.csv, epochs.gpkg and history_<profile>.png of ``res``
+    into ``out``, all or nothing (:class:`.atomic.AtomicBatch`); return the paths."""
+    from .atomic import AtomicBatch, prepare_outdir
+    from .outputs import _TermAsInterrupt
+    profiles = [p["id"] for p in res.meta["profiles"]]
+    pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
+    from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
+    names = ["series.csv", "velocities.csv"] + ([GPKG_NAME] if layers else []) + pics
+    prepare_outdir(out, names, overwrite, inputs)
+    tables = None
+    if layers:
+        from .gpkg import need_libraries
+        need_libraries()
+        tables = epoch_layer_tables(res, scale)
+        res.meta["exaggeration"] = tables["exaggeration"]
+    if pics:
+        from .pictures import need_matplotlib
+        need_matplotlib()
+    with _TermAsInterrupt():
+        with AtomicBatch(out) as batch:
+            batch.write("series.csv", res.series_csv_text())
+            batch.write("velocities.csv", res.velocities_csv_text())
+            if layers:
+                batch.write(GPKG_NAME, lambda p: write_epochs_gpkg(p, res, tables))
+            if pics:
+                from .epochs_plot import history_figure
+                for pid, n in zip(profiles, pics):
+                    batch.write(n, lambda p, pid=pid: history_figure(res, pid, p))
+    return [os.path.join(out, n) for n in names]
+
+
+def run_demo_epochs(args):
+    """The four-series demo into ``args.output/epochs`` (the tail of ``profileshift demo``):
+    epochs.gpkg when the demo writes a GeoPackage, pictures unless --no-pictures."""
+    formats = getattr(args, "_formats", None) or ["gpkg"]
+    ns = argparse.Namespace(
+        survey=None, demo=True, output=os.path.join(args.output, DEMO_SUBDIR),
+        method=getattr(args, "method", None), overwrite=getattr(args, "overwrite", False),
+        no_pictures=getattr(args, "no_pictures", False), no_layers="gpkg" not in formats,
+        scale=None, alpha=0.05, quiet=getattr(args, "quiet", False),
+        verbose=getattr(args, "verbose", False))
+    return run_epochs(ns)
 
 
 def _safe(s):

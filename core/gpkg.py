@@ -143,12 +143,16 @@ def _geometry(kind, coords):
     return shapely.polygons(coords)
 
 
-def geodataframes(tables, crs):
-    """GeoDataFrames of :func:`layer_tables` output, in the survey CRS."""
+def geodataframes(tables, crs, geometry_types=None):
+    """GeoDataFrames of :func:`layer_tables` output, in the survey CRS.
+
+    ``geometry_types`` ({layer: 'Point' | 'LineString' | 'Polygon'}) names other
+    layers than :data:`GEOMETRY_TYPES` (the epochs' layers, :mod:`.epochs_layers`).
+    """
     need_libraries()
     import geopandas as gpd
     out = {}
-    for name, kind in GEOMETRY_TYPES.items():
+    for name, kind in (geometry_types or GEOMETRY_TYPES).items():
         if name not in tables:
             continue
         cols, coords = tables[name]
@@ -176,20 +180,25 @@ def _lineage_json(meta, exaggeration):
     return json.dumps(d, sort_keys=True)
 
 
-def write_gpkg(path, frames, meta, exaggeration, styles=None):
+def write_gpkg(path, frames, meta, exaggeration, styles=None, layer_names=None,
+               geometry_types=None, lineage_rows=None):
     """Write ``frames`` ({layer: GeoDataFrame}) as layers of a new GeoPackage ``path``.
 
     ``styles`` ({layer: QML}) go into ``layer_styles``; the lineage into the
     table ``lineage``.  ``path`` must not exist (callers write to a staging
-    path and rename, see :class:`.atomic.AtomicBatch`).
+    path and rename, see :class:`.atomic.AtomicBatch`).  ``layer_names``
+    (drawing order, bottom first; the last is written first, QGIS's default
+    layer), ``geometry_types`` and ``lineage_rows`` ((key, value) pairs before
+    ``meta_json``) default to those of the results' layers.
     """
     need_libraries()
     import pyogrio
+    types = geometry_types or GEOMETRY_TYPES
     first = True
-    for name in L.LAYER_NAMES[::-1]:          # benchmarks first: the default layer
+    for name in tuple(layer_names or L.LAYER_NAMES)[::-1]:   # benchmarks first: the default
         if name not in frames:
             continue
-        kw = dict(layer=name, driver="GPKG", geometry_type=GEOMETRY_TYPES[name],
+        kw = dict(layer=name, driver="GPKG", geometry_type=types[name],
                   layer_options={"GEOMETRY_NAME": GEOMETRY_COLUMN})
         if first:
             # GeoPackage 1.2: read without warnings by the GDAL of older QGIS (3.22)
@@ -198,7 +207,7 @@ def write_gpkg(path, frames, meta, exaggeration, styles=None):
             kw["append"] = False
         pyogrio.write_dataframe(frames[name], path, **kw)
         first = False
-    _write_lineage(path, meta, exaggeration)
+    _write_lineage(path, meta, exaggeration, lineage_rows)
     if styles:
         from .styles import write_layer_styles
         write_layer_styles(path, {k: v for k, v in styles.items() if k in frames},
@@ -258,18 +267,23 @@ def expected_files(fmt, name):
     raise ValueError(fmt)
 
 
-def _write_lineage(path, meta, exaggeration):
+def _write_lineage(path, meta, exaggeration, rows=None):
     """Table ``lineage`` (key, value): a few facts and the whole meta as JSON.
 
+    ``rows`` replaces the facts of a two-epoch result (survey, epochs, crs,
+    method, exaggeration); ``meta_json`` is always added.
     (Not GDAL dataset metadata: reading that back makes GDAL write a
     ``.aux.xml`` file beside the GeoPackage.)
     """
     import sqlite3
-    ep = list(meta.get("epochs", ["", ""]))
-    rows = [("survey", str(meta.get("survey", ""))), ("reference_epoch", str(ep[0])),
-            ("current_epoch", str(ep[1])), ("crs", str(meta.get("crs", ""))),
-            ("method", str(meta.get("method", ""))), ("exaggeration", f"{exaggeration:g}"),
-            ("meta_json", _lineage_json(meta, exaggeration))]
+    if rows is None:
+        ep = list(meta.get("epochs", ["", ""]))
+        rows = [("survey", str(meta.get("survey", ""))), ("reference_epoch", str(ep[0])),
+                ("current_epoch", str(ep[1])), ("crs", str(meta.get("crs", ""))),
+                ("method", str(meta.get("method", ""))),
+                ("exaggeration", f"{exaggeration:g}")]
+    rows = [(str(k), str(v)) for k, v in rows] + [("meta_json",
+                                                   _lineage_json(meta, exaggeration))]
     con = sqlite3.connect(path)
     try:
         with con:

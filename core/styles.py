@@ -14,7 +14,7 @@ import sqlite3
 import xml.etree.ElementTree as ET
 
 __all__ = ["STYLE_DIR", "style_path", "read_qml", "qml", "class_breaks",
-           "write_layer_styles", "read_layer_styles", "LAYER_STYLES_COLUMNS"]
+           "write_layer_styles", "read_layer_styles", "LAYER_STYLES_COLUMNS", "FITTED_LAYERS"]
 
 STYLE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "styles")
 _DOCTYPE = "<!DOCTYPE qgis PUBLIC 'http://mrcc.com/qgis.dtd' 'SYSTEM'>"
@@ -26,7 +26,8 @@ LAYER_STYLES_COLUMNS = ("f_table_catalog", "f_table_schema", "f_table_name",
 
 
 def style_path(layer):
-    """Path of the QML file of ``layer`` (benchmarks, vectors, ellipses, alignments, profiles)."""
+    """Path of the QML file of ``layer`` (benchmarks, vectors, ellipses, alignments, profiles;
+    the epochs' series, series_vectors, velocities)."""
     p = os.path.join(STYLE_DIR, f"{layer}.qml")
     if not os.path.isfile(p):
         raise KeyError(f"no style for layer {layer!r}")
@@ -59,12 +60,16 @@ def _fmt(v):
     return f"{v:g}"
 
 
+#: layers whose graduated classes :func:`qml` fits to the data
+FITTED_LAYERS = ("vectors", "series_vectors")
+
+
 def qml(layer, values=None):
-    """QML text of ``layer``; for ``vectors`` with ``values`` (horizontal shifts, mm)
-    the graduated classes get :func:`class_breaks` of the data (the last class
-    is open upwards so that every feature is drawn)."""
+    """QML text of ``layer``; for ``vectors`` and ``series_vectors`` with ``values``
+    (horizontal shifts, mm) the graduated classes get :func:`class_breaks` of the
+    data (the last class is open upwards so that every feature is drawn)."""
     text = read_qml(layer)
-    if layer != "vectors" or values is None:
+    if layer not in FITTED_LAYERS or values is None:
         return text
     root = ET.fromstring(text)
     ranges = root.find("renderer-v2/ranges").findall("range")
