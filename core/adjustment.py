@@ -30,6 +30,7 @@ import numpy as np
 
 from .errors import SurveyError
 from .reduction import (OBS_SIGMA_MM, PRIOR_SIGMA_RAD, _pooled_pass_precision, cut_ray,
+                        usable_plates,
                         geometry, pass_means, project, rotation)
 from .results import Results
 from .stats import chi2_sf, norm_ppf
@@ -89,15 +90,7 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
     ga, gbm, role = survey.ap_alignment, survey.ap_benchmark, survey.ap_role
     bid = survey.benchmarks.id
     tg = np.flatnonzero(role == ROLE_TARGET)
-    nplates = np.array([len(p) for p in survey.plates])
-    plate_exists = np.arange(P)[None, :] < nplates[:, None]
-    plate_ok = plate_exists & pm["valid"][tg]
-    warnings = []
-    for a in np.flatnonzero((plate_exists & ~pm["valid"][tg]).any(axis=1)):
-        ks = np.flatnonzero(plate_exists[a] & ~pm["valid"][tg[a]])
-        warnings.append(f"{survey.alignments[a].id}: plate(s) "
-                        f"{', '.join(str(survey.plates[a][k]) for k in ks)} dropped: the "
-                        f"target's pass difference exceeds the tolerance")
+    plate_exists, plate_ok, warnings = usable_plates(survey, pm, tg)
     f = geo.f
     zO_raw0 = f * geo.Z[tg] / geo.Y[tg]
     x0 = np.where(np.isnan(pm["x"]), (f * geo.X / geo.Y)[:, None], pm["x"])

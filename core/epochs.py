@@ -32,7 +32,6 @@ import datetime as _dt
 import io
 import math
 import os
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -119,29 +118,6 @@ def decimal_year(iso):
     return one(iso)
 
 
-def _load_toml(path):
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib  # type: ignore
-    name = os.path.basename(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise SurveyError("survey file not found", path) from None
-    except IsADirectoryError:
-        raise SurveyError("expected a survey .toml file, got a folder", path) from None
-    try:
-        text = raw.decode("utf-8")
-        return tomllib.loads(text), text
-    except UnicodeDecodeError as e:
-        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
-    except tomllib.TOMLDecodeError as e:
-        m = re.search(r"line (\d+)", str(e))
-        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
-
-
 def read_epoch_survey(path):
     """Read a survey file of either format as an :class:`EpochSurvey`.
 
@@ -149,7 +125,7 @@ def read_epoch_survey(path):
     read by :func:`.survey.read_survey` unchanged.
     """
     path = os.fspath(path)
-    data, text = _load_toml(path)
+    data, text = _survey.load_toml(path)
     fmt = data.get("format", "profileshift/1")
     if fmt != FORMAT:
         s = _survey.read_survey(path)

@@ -275,15 +275,7 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     ga, role = survey.ap_alignment, survey.ap_role
     tg = _target_g(survey)                     # [A]
     og = tg[ga]                                # target of each point's alignment [G]
-    nplates = np.array([len(p) for p in survey.plates])
-    plate_exists = np.arange(P)[None, :] < nplates[:, None]          # [A, P]
-    plate_ok = plate_exists & pm["valid"][tg]                         # target usable
-    warnings = []
-    for a in np.flatnonzero((plate_exists & ~pm["valid"][tg]).any(axis=1)):
-        ks = np.flatnonzero(plate_exists[a] & ~pm["valid"][tg[a]])
-        warnings.append(f"{survey.alignments[a].id}: plate(s) "
-                        f"{', '.join(str(survey.plates[a][k]) for k in ks)} dropped: the "
-                        f"target's pass difference exceeds the tolerance")
+    plate_exists, plate_ok, warnings = usable_plates(survey, pm, tg)
 
     # image shifts relative to the target O on each plate (eq. 1, 1a)
     dx = pm["px"] - pm["px"][og]
@@ -388,6 +380,25 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     return res
 
 
+def usable_plates(survey, pm, tg):
+    """Plates that exist and whose target pointing passed the tolerance.
+
+    Returns ``plate_exists``, ``plate_ok`` (bool ``[A, P]``) and the warnings
+    naming every plate dropped because of its target.
+    """
+    P = pm["valid"].shape[1]
+    nplates = np.array([len(p) for p in survey.plates])
+    plate_exists = np.arange(P)[None, :] < nplates[:, None]
+    plate_ok = plate_exists & pm["valid"][tg]
+    warnings = []
+    for a in np.flatnonzero((plate_exists & ~pm["valid"][tg]).any(axis=1)):
+        ks = np.flatnonzero(plate_exists[a] & ~pm["valid"][tg[a]])
+        warnings.append(f"{survey.alignments[a].id}: plate(s) "
+                        f"{', '.join(str(survey.plates[a][k]) for k in ks)} dropped: the "
+                        f"target's pass difference exceeds the tolerance")
+    return plate_exists, plate_ok, warnings
+
+
 def _pooled_pass_precision(survey, pm, ga, A):
     """m = 1/2 sqrt([d^2]/n) from accepted pass differences, per alignment, [A, 2]."""
     ok = pm["valid"] & ~np.isnan(pm["dpx"])
@@ -442,7 +453,6 @@ def _orientation_rigorous(geo, ga, ctl, ok_pt, x0, z0, dx, dz, C1, O1, alpha, zO
     w = ok_pt[ctl].astype(float)
     mx = np.where(w > 0, mx, 0.0)
     mz = np.where(w > 0, mz, 0.0)
-    lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
     h = 1e-6
     for _ in range(6):
         px0, pz0 = _predict_controls(geo, a, Pc, C1, alpha, kappa, omega, O1)
@@ -451,18 +461,7 @@ def _orientation_rigorous(geo, ga, ctl, ok_pt, x0, z0, dx, dz, C1, O1, alpha, zO
         po = _predict_controls(geo, a, Pc, C1, alpha, kappa, omega + h, O1)
         J = np.stack([np.stack([(pk[0] - px0) / h, (po[0] - px0) / h], -1),
                       np.stack([(pk[1] - pz0) / h, (po[1] - pz0) / h], -1)], -2)  # [Gc,P,2,2]
-        r = np.stack([rx, rz], -1) * w[..., None]
-        Jw = J * w[..., None, None]
-        N = np.zeros((A, P, 2, 2))
-        u = np.zeros((A, P, 2))
-        np.add.at(N, a, np.einsum("gpoi,gpoj->gpij", Jw, J))
-        np.add.at(u, a, np.einsum("gpoi,gpo->gpi", Jw, r))
-        N[..., 0, 0] += lam
-        N[..., 1, 1] += lam
-        # prior pulls toward zero
-        u[..., 0] -= lam * kappa
-        u[..., 1] -= lam * omega
-        step = np.linalg.solve(N, u[..., None])[..., 0]
+        step = _plate_step(a, J, np.stack([rx, rz], -1), w, kappa, omega)
         kappa = kappa + step[..., 0]
         omega = omega + step[..., 1]
         if np.nanmax(np.abs(step)) < 1e-12:
@@ -470,6 +469,28 @@ def _orientation_rigorous(geo, ga, ctl, ok_pt, x0, z0, dx, dz, C1, O1, alpha, zO
     cnt = np.zeros((A, P))
     np.add.at(cnt, a, w)
     return kappa, omega, cnt > 0
+
+
+def _plate_step(a, J, r, w, kappa, omega):
+    """Least-squares step of (kappa, omega) per alignment and plate.
+
+    ``J`` ``[Gc, P, 2, 2]`` (x, z rows; kappa, omega columns) and residuals
+    ``r`` ``[Gc, P, 2]`` of the controls, weights ``w`` ``[Gc, P]`` (0 for an
+    unusable pointing); normal equations summed over each alignment's
+    controls, with the weak prior toward zero (PRIOR_SIGMA_RAD).
+    """
+    A, P = kappa.shape
+    lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
+    Jw = J * w[..., None, None]
+    N = np.zeros((A, P, 2, 2))
+    u = np.zeros((A, P, 2))
+    np.add.at(N, a, np.einsum("gpoi,gpoj->gpij", Jw, J))
+    np.add.at(u, a, np.einsum("gpoi,gpo->gpi", Jw, r * w[..., None]))
+    N[..., 0, 0] += lam
+    N[..., 1, 1] += lam
+    u[..., 0] -= lam * kappa
+    u[..., 1] -= lam * omega
+    return np.linalg.solve(N, u[..., None])[..., 0]
 
 
 def _displacement_rigorous(geo, gb, a_b, x0, z0, dx, dz, C1, alpha, kappa, omega, O1,
@@ -561,16 +582,8 @@ def _orientation_paper(geo, ga, ctl, ok_pt, x0, z0, dx, dz, zO_raw0):
     bxk, bxo, bzk, bzo = _basis(xc + dx[ctl], zc + dz[ctl], zO1, f)
     w = ok_pt[ctl].astype(float)
     J = np.stack([np.stack([bxk, bxo], -1), np.stack([bzk, bzo], -1)], -2)   # [Gc,P,2,2]
-    r = np.stack([np.where(w > 0, rx, 0), np.where(w > 0, rz, 0)], -1) * w[..., None]
-    Jw = J * w[..., None, None]
-    N = np.zeros((A, P, 2, 2))
-    u = np.zeros((A, P, 2))
-    np.add.at(N, a, np.einsum("gpoi,gpoj->gpij", Jw, J))
-    np.add.at(u, a, np.einsum("gpoi,gpo->gpi", Jw, r))
-    lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
-    N[..., 0, 0] += lam
-    N[..., 1, 1] += lam
-    sol = np.linalg.solve(N, u[..., None])[..., 0]
+    r = np.stack([np.where(w > 0, rx, 0), np.where(w > 0, rz, 0)], -1)
+    sol = _plate_step(a, J, r, w, kappa, omega)      # linear model: one step from zero
     cnt = np.zeros((A, P))
     np.add.at(cnt, a, w)
     return sol[..., 0], sol[..., 1], cnt > 0

@@ -223,6 +223,31 @@ def _get(meta, d, key, kind, section=None, index=0, default=None, required=True)
     return v
 
 
+def load_toml(path):
+    """Parse a survey TOML file: ``(data, text)``; SurveyError on any failure."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore
+    path = os.fspath(path)
+    name = os.path.basename(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SurveyError("survey file not found", path) from None
+    except IsADirectoryError:
+        raise SurveyError("expected a survey .toml file, got a folder", path) from None
+    try:
+        text = raw.decode("utf-8")
+        return tomllib.loads(text), text
+    except UnicodeDecodeError as e:
+        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+
+
 def read_survey(path):
     """Read and validate a ``profileshift/1`` survey.
 
@@ -240,27 +265,9 @@ def read_survey(path):
     SurveyError
         On any bad input, with file, row/line and column/key.
     """
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib  # type: ignore
     path = os.fspath(path)
     name = os.path.basename(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise SurveyError("survey file not found", path) from None
-    except IsADirectoryError:
-        raise SurveyError("expected a survey .toml file, got a folder", path) from None
-    try:
-        text = raw.decode("utf-8")
-        data = tomllib.loads(text)
-    except UnicodeDecodeError as e:
-        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
-    except tomllib.TOMLDecodeError as e:
-        m = re.search(r"line (\d+)", str(e))
-        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+    data, text = load_toml(path)
     meta = _Meta(data, name, _TomlText(path, text))
     base = os.path.dirname(os.path.abspath(path))
     tables_d = data.get("tables")
