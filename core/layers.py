@@ -22,7 +22,7 @@ __all__ = ["vector_lines", "vector_tips", "choose_exaggeration", "nice_number",
            "variance_along", "LAYER_NAMES"]
 
 #: layer names, in drawing order (bottom first)
-LAYER_NAMES = ("profiles", "alignments", "ellipses", "vectors", "benchmarks")
+from .layer_names import LAYER_NAMES  # noqa: E402  (shared with the CLI)
 
 
 def _f(a):

@@ -31,7 +31,7 @@ PICTURES = ("map.png", "profile.png")
 
 def add_output_arguments(sp):
     """Add --format, --layers, --scale and --no-pictures to a subparser."""
-    from .layers import LAYER_NAMES
+    from .layer_names import LAYER_NAMES
     g = sp.add_argument_group("outputs")
     g.add_argument("--format", action="append", metavar="FMT",
                    help="output format, repeatable or comma separated: "
@@ -60,7 +60,7 @@ def check_output_arguments(args):
 
     Raises SurveyError (one line) on a bad value; called before the reduction.
     """
-    from .layers import LAYER_NAMES
+    from .layer_names import LAYER_NAMES
     fmts = _split(getattr(args, "format", None)) or list(DEFAULT_FORMATS)
     for f in fmts:
         if f not in FORMATS:
