@@ -2,7 +2,8 @@
 
 A :class:`RawTable` is the one door through which tabular input enters the
 survey model: the CSV reader builds it from a file, the QGIS plugin builds it
-from a layer's features (:meth:`RawTable.from_rows`).  Typed access converts a
+from a layer's features (:meth:`RawTable.from_rows`) or, read column-wise in
+bulk, from a layer's columns (:meth:`RawTable.from_columns`).  Typed access converts a
 whole column at once and reports the first bad cell as a :class:`SurveyError`
 naming the table, the row and the column.
 """
@@ -41,7 +42,9 @@ class RawTable:
     def __init__(self, name, header, rows, row_numbers=None):
         self.name = name
         self.header = [h.strip() for h in header]
-        self.rows = rows
+        self._rows = rows
+        self._columns = None   # list of per-column lists (from_columns), else None
+        self._n = len(rows)
         self.row_numbers = (np.arange(2, len(rows) + 2) if row_numbers is None
                             else np.asarray(row_numbers))
         self._index = {h: i for i, h in enumerate(self.header)}
@@ -51,8 +54,45 @@ class RawTable:
         """Build from already-read records (e.g. QGIS features' attributes)."""
         return cls(name, list(header), [list(r) for r in rows], row_numbers)
 
+    @classmethod
+    def from_columns(cls, name, columns, row_numbers=None):
+        """Build from whole columns (e.g. a layer read column-wise in bulk).
+
+        ``columns`` is a mapping {name: cells} or a sequence of (name, cells)
+        pairs; cells are a list or a 1-D numpy array (a masked array's masked
+        cells become None).  Arrays become lists of Python values
+        (``tolist``), so the typed access gives exactly what
+        :meth:`from_rows` gives for the same cells, with the same messages.
+        """
+        pairs = list(columns.items()) if hasattr(columns, "items") else list(columns)
+        header = [str(h) for h, _ in pairs]
+        cols = [c.tolist() if hasattr(c, "tolist") else list(c) for _, c in pairs]
+        lengths = {len(c) for c in cols}
+        if len(lengths) > 1:
+            raise ValueError(f"columns of different lengths: {sorted(lengths)}")
+        n = lengths.pop() if lengths else (0 if row_numbers is None else len(row_numbers))
+        table = cls(name, header, [], np.arange(2, n + 2) if row_numbers is None else row_numbers)
+        table._rows = None
+        table._columns = cols
+        table._n = n
+        return table
+
+    @property
+    def rows(self):
+        """The records as lists (built from the columns on first use)."""
+        if self._rows is None:
+            self._rows = ([list(r) for r in zip(*self._columns)] if self._columns
+                          else [[] for _ in range(self._n)])
+        return self._rows
+
+    @rows.setter
+    def rows(self, rows):
+        self._rows = rows
+        self._columns = None
+        self._n = len(rows)
+
     def __len__(self):
-        return len(self.rows)
+        return self._n
 
     def has(self, column):
         return column in self._index
@@ -70,6 +110,8 @@ class RawTable:
 
     def raw(self, column):
         j = self._index[column]
+        if self._columns is not None:
+            return list(self._columns[j])
         try:
             return [r[j] for r in self.rows]
         except IndexError:     # short rows: missing trailing cells are empty
@@ -80,7 +122,7 @@ class RawTable:
         if column not in self._index:
             if required:
                 self.require(column)
-            return np.array([""] * len(self.rows), dtype=object)
+            return np.array([""] * self._n, dtype=object)
         vals = self.raw(column)
         if all(type(v) is str for v in vals):
             # fast path: a column of str converts and strips in one call
@@ -108,7 +150,7 @@ class RawTable:
         if column not in self._index:
             if required:
                 self.require(column)
-            return np.full(len(self.rows), np.nan)
+            return np.full(self._n, np.nan)
         vals = self.raw(column)
         try:  # fast path: a clean column converts in one call
             out = np.array(vals, dtype=np.float64)

@@ -1,0 +1,139 @@
+"""RawTable.from_columns gives what RawTable.from_rows gives for the same cells:
+the same typed columns and the same error messages (file, row, column)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from profileshift.errors import SurveyError
+from profileshift.tables import RawTable
+
+HEADER = ["id", "n", "x", "s", "mixed"]
+COLUMNS = {
+    "id": [" B1", "B2 ", "B3", "B4"],
+    "n": [1, 2, 3.0, 4],
+    "x": [0.5, -1.25, 1e-300, 7.0],
+    "s": ["a", None, "", " c "],
+    "mixed": [3.0, "4", None, float("nan")],
+}
+NUMBERS = [7, 9, 10, 14]
+
+
+def _both(columns, header=None, numbers=NUMBERS):
+    header = header or list(columns)
+    rows = [list(r) for r in zip(*(columns[h] for h in header))]
+    return (RawTable.from_rows("t.csv", header, rows, numbers),
+            RawTable.from_columns("t.csv", {h: columns[h] for h in header}, numbers))
+
+
+def _same(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.dtype == b.dtype and a.shape == b.shape
+    if a.dtype.kind == "f":
+        assert np.array_equal(a, b, equal_nan=True)
+    else:
+        assert a.tolist() == b.tolist()
+
+
+def _outcome(fn):
+    try:
+        return ("ok", fn())
+    except SurveyError as e:
+        return ("error", str(e), e.row, e.column)
+
+
+def test_typed_access_is_that_of_from_rows():
+    r, c = _both(COLUMNS)
+    assert len(r) == len(c) == 4
+    assert r.header == c.header and c.has("mixed") and not c.has("nope")
+    assert r.rows == c.rows
+    assert list(r.row_numbers) == list(c.row_numbers) == NUMBERS
+    for h in HEADER:
+        assert r.raw(h) == c.raw(h) or h == "mixed"  # nan != nan
+        for required in (True, False):
+            a, b = _outcome(lambda: r.strings(h, required)), _outcome(lambda: c.strings(h, required))
+            assert a[0] == b[0]
+            if a[0] == "ok":
+                _same(a[1], b[1])
+            else:
+                assert a == b
+        for kw in ({}, {"allow_empty": True}):
+            a, b = _outcome(lambda: r.floats(h, **kw)), _outcome(lambda: c.floats(h, **kw))
+            assert a[0] == b[0]
+            if a[0] == "ok":
+                _same(a[1], b[1])
+            else:
+                assert a == b
+        a, b = _outcome(lambda: r.ints(h)), _outcome(lambda: c.ints(h))
+        assert a[0] == b[0]
+        if a[0] == "ok":
+            _same(a[1], b[1])
+        else:
+            assert a == b
+    er, ec = r.extra_columns({"id"}), c.extra_columns({"id"})
+    assert list(er) == list(ec)
+    for k in er:
+        _same(er[k], ec[k])
+
+
+@pytest.mark.parametrize("cells,call", [
+    (["1", "", "3"], lambda t: t.floats("v")),
+    (["1", "l.25", "3"], lambda t: t.floats("v")),
+    ([1.0, float("inf"), 2.0], lambda t: t.floats("v")),
+    ([1.0, 2.5, 2.0], lambda t: t.ints("v")),
+    (["1", "2.5", "2"], lambda t: t.ints("v")),
+    (["a", "  ", "b"], lambda t: t.strings("v")),
+    (["a", None, "b"], lambda t: t.strings("v")),
+    (["a", "b", "c"], lambda t: t.floats("missing")),
+    (["a", "b", "c"], lambda t: t.require("v", "missing")),
+])
+def test_the_same_messages(cells, call):
+    r, c = _both({"v": cells}, numbers=[2, 5, 6])
+    with pytest.raises(SurveyError) as er:
+        call(r)
+    with pytest.raises(SurveyError) as ec:
+        call(c)
+    assert str(er.value) == str(ec.value)
+    assert (er.value.row, er.value.column) == (ec.value.row, ec.value.column)
+
+
+def test_numpy_columns_become_python_values():
+    x = np.array([1.5, 2.0, np.nan])
+    i = np.array([1, 2, 3], dtype=np.int32)
+    m = np.ma.masked_array([4.0, 5.0, 6.0], mask=[False, True, False])
+    s = np.array(["a", "b", "c"], dtype=object)
+    t = RawTable.from_columns("layer", [("x", x), ("i", i), ("m", m), ("s", s)], [1, 2, 3])
+    assert t.raw("m") == [4.0, None, 6.0]
+    assert all(type(v) is int for v in t.raw("i"))
+    assert all(type(v) is float for v in t.raw("x"))
+    ref = RawTable.from_rows("layer", ["x", "i", "m", "s"],
+                             [[1.5, 1, 4.0, "a"], [2.0, 2, None, "b"], [math.nan, 3, 6.0, "c"]],
+                             [1, 2, 3])
+    for h in ("x", "i", "m"):
+        _same(t.floats(h, allow_empty=True), ref.floats(h, allow_empty=True))
+        a, b = _outcome(lambda: t.ints(h)), _outcome(lambda: ref.ints(h))
+        assert a[0] == b[0] and (a[0] == "ok" or a == b), (h, a, b)
+    assert _outcome(lambda: t.ints("x"))[0] == "error"
+    _same(t.ints("i"), ref.ints("i"))
+    _same(t.strings("s"), ref.strings("s"))
+
+
+def test_pairs_keep_repeated_names_and_defaults():
+    t = RawTable.from_columns("t", [("a", [1, 2]), (" a ", [3, 4])])
+    r = RawTable.from_rows("t", ["a", " a "], [[1, 3], [2, 4]])
+    assert t.header == r.header and t.rows == r.rows and t.raw("a") == r.raw("a") == [3, 4]
+    assert list(t.row_numbers) == [2, 3]
+    with pytest.raises(ValueError):
+        RawTable.from_columns("t", {"a": [1], "b": [1, 2]})
+    empty = RawTable.from_columns("t", {}, [4, 5])
+    assert len(empty) == 2 and empty.rows == [[], []]
+    assert empty.floats("x", required=False).shape == (2,)
+    with pytest.raises(SurveyError, match="columns present: none"):
+        empty.require("x")
+
+
+def test_raw_is_a_copy():
+    t = RawTable.from_columns("t", {"a": ["x", "y"]})
+    t.raw("a").append("z")
+    assert t.raw("a") == ["x", "y"] and len(t) == 2
