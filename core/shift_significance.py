@@ -46,6 +46,15 @@ def covariance_map(results):
     return d, Q
 
 
+def _positive_definite(Q):
+    """Sylvester's criterion for 2x2 or 3x3 symmetric matrices (all leading minors > 0)."""
+    m1 = Q[..., 0, 0]
+    m2 = Q[..., 0, 0] * Q[..., 1, 1] - Q[..., 0, 1] * Q[..., 1, 0]
+    if Q.shape[-1] == 2:
+        return (m1 > 0) & (m2 > 0)
+    return (m1 > 0) & (m2 > 0) & (np.linalg.det(Q) > 0)
+
+
 def add_significance(results, alpha=0.05, conf=0.95, beta=0.20):
     """Add the significance columns to ``results`` (in place) and return it.
 
@@ -72,11 +81,10 @@ def add_significance(results, alpha=0.05, conf=0.95, beta=0.20):
     n = len(results)
     ok = np.isfinite(d).all(-1) & np.isfinite(Q).all((-2, -1))
     with np.errstate(invalid="ignore"):
-        ok &= (np.linalg.eigvalsh(np.where(ok[:, None, None], Q, np.eye(3))) > 0).all(-1)
+        ok &= _positive_definite(Q)
     okh = np.isfinite(d[:, :2]).all(-1) & np.isfinite(Q[:, :2, :2]).all((-2, -1))
     with np.errstate(invalid="ignore"):
-        okh &= (np.linalg.eigvalsh(np.where(okh[:, None, None], Q[:, :2, :2], np.eye(2)))
-                > 0).all(-1)
+        okh &= _positive_definite(Q[:, :2, :2])
     out = {c: np.full(n, np.nan) for c in SIGNIFICANCE_COLUMNS}
     out["moving"] = np.zeros(n, dtype=bool)
     out["moving_h"] = np.zeros(n, dtype=bool)

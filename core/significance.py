@@ -31,7 +31,7 @@ import numpy as np
 
 from .stats import chi2_ppf, chi2_sf, f_ppf, f_sf, noncentrality
 
-__all__ = [
+__all__ = ["largest_eigenvalue", 
     "SignificanceResult",
     "CongruenceResult",
     "quadratic_form",
@@ -278,12 +278,54 @@ def minimal_detectable_displacement(Q, alpha=0.05, beta=0.20, dof=np.inf,
     """
     Q = _sym(Q)
     p = Q.shape[-1]
-    w, v = np.linalg.eigh(Q)
     lam0 = noncentrality(p, alpha, beta, dof)
-    mdd = np.sqrt(lam0 * np.maximum(w[..., -1], 0.0))
+    if return_direction or p > 3:
+        w, v = np.linalg.eigh(Q)
+        lmax = w[..., -1]
+    else:
+        lmax = largest_eigenvalue(Q)
+    mdd = np.sqrt(lam0 * np.maximum(lmax, 0.0))
     if return_direction:
         return mdd, v[..., :, -1]
     return mdd
+
+
+def largest_eigenvalue(Q):
+    """Largest eigenvalue of symmetric 1x1, 2x2 or 3x3 matrices, closed form.
+
+    Vectorised over leading axes; for 3x3 the trigonometric solution of the
+    characteristic cubic (O. K. Smith, Comm. ACM 4, 1961), which batched
+    ``eigh`` needs many times longer for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(largest_eigenvalue(np.diag([1.0, 5.0, 2.0])))
+    5.0
+    >>> round(float(largest_eigenvalue(np.array([[2.0, 1.0], [1.0, 2.0]]))), 12)
+    3.0
+    """
+    Q = np.asarray(Q, dtype=float)
+    p = Q.shape[-1]
+    if p == 1:
+        return Q[..., 0, 0]
+    if p == 2:
+        a, b, c = Q[..., 0, 0], Q[..., 1, 1], Q[..., 0, 1]
+        return 0.5 * (a + b) + np.hypot(0.5 * (a - b), c)
+    if p != 3:
+        return np.linalg.eigvalsh(Q)[..., -1]
+    a00, a11, a22 = Q[..., 0, 0], Q[..., 1, 1], Q[..., 2, 2]
+    a01, a02, a12 = Q[..., 0, 1], Q[..., 0, 2], Q[..., 1, 2]
+    off = a01 * a01 + a02 * a02 + a12 * a12
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    s = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        det = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+               + a02 * (a01 * a12 - b11 * a02))
+        r = np.clip(det / (2.0 * s ** 3), -1.0, 1.0)
+        lmax = q + 2.0 * s * np.cos(np.arccos(r) / 3.0)
+    return np.where(s > 0, lmax, q)
 
 
 def error_ellipse(Q, conf=0.95, dof=np.inf):

@@ -39,6 +39,8 @@ quantiles such as the critical values of tests.
 
 import math
 
+import functools
+
 import numpy as np
 
 __all__ = [
@@ -1052,6 +1054,22 @@ def ncf_cdf(x, dfn, dfd, nc):
 
 
 def noncentrality(p, alpha=0.05, beta=0.20, dof=np.inf):
+    """Non-centrality parameter lambda0 of Baarda's method; see :func:`_noncentrality`.
+
+    Scalar arguments (the usual case: one test design for a whole layer) are
+    solved once and remembered.
+    """
+    if all(np.ndim(v) == 0 for v in (p, alpha, beta, dof)):
+        return _noncentrality_scalar(float(p), float(alpha), float(beta), float(dof))
+    return _noncentrality(p, alpha, beta, dof)
+
+
+@functools.lru_cache(maxsize=64)
+def _noncentrality_scalar(p, alpha, beta, dof):
+    return _noncentrality(p, alpha, beta, dof)
+
+
+def _noncentrality(p, alpha=0.05, beta=0.20, dof=np.inf):
     """Non-centrality parameter lambda0 of Baarda's method (power of the test).
 
     The smallest ``lambda0`` such that a test of ``T = d' Q^-1 d`` at

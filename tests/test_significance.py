@@ -167,3 +167,20 @@ def test_pyproj_cross_check_enu():
     la, lo, hh = geodesy.ecef_to_geodetic(xyz, inv_f=298.257223563)   # EPSG:4979 is WGS 84
     assert abs(np.degrees(la) - lat) < 1e-10 and abs(np.degrees(lo) - lon) < 1e-10
     assert abs(hh - h) < 1e-5
+
+
+def test_largest_eigenvalue_closed_form_against_eigvalsh():
+    """The closed form used for the MDD equals LAPACK's, degenerate cases included."""
+    from profileshift.significance import largest_eigenvalue
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(20000, 3, 3))
+    Q = A @ np.swapaxes(A, 1, 2)
+    Q[:100] = np.eye(3)                               # triple eigenvalue
+    Q[100:200] = np.diag([4.0, 1.0, 1.0])             # double
+    Q[200:300] = np.diag([1e-6, 2e-6, 3.0])           # near singular
+    Q[300:400] = np.diag([2.0, 2.0, 1.0]) * 1e-8      # tiny scale
+    ref = np.linalg.eigvalsh(Q)[:, -1]
+    np.testing.assert_allclose(largest_eigenvalue(Q), ref, rtol=1e-12)
+    Q2 = Q[:, :2, :2]
+    np.testing.assert_allclose(largest_eigenvalue(Q2), np.linalg.eigvalsh(Q2)[:, -1],
+                               rtol=1e-12)
