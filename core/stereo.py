@@ -67,6 +67,11 @@ __all__ = [
     "stereo_to_map",
     "StereopairTable",
     "read_stereopair_table",
+    "stereopair_table_from_raw",
+    "stereopair_results",
+    "DEFAULT_PRECISIONS",
+    "RESULT_COLUMNS",
+    "MAP_COLUMNS",
 ]
 
 
@@ -648,6 +653,15 @@ class StereopairTable:
     z2_mm: np.ndarray
     p_mm: object = None
     config: dict = field(default_factory=dict)
+    name: object = None
+    row_numbers: object = None
+
+    def error(self, message, i=None, column=None):
+        """A SurveyError located at record ``i`` (0-based) of the source table."""
+        row = None
+        if i is not None and self.row_numbers is not None:
+            row = int(self.row_numbers[i])
+        return SurveyError(message, self.name, row, column)
 
     def intersect(self, **overrides):
         """:func:`intersect_stereopair` of all rows with the table's config."""
@@ -704,40 +718,199 @@ def read_stereopair_table(path, *, base_m=None, f1_mm=None, f2_mm=None,
     >>> [round(float(v[0]), 9) for v in t.intersect()]
     [20.0, 500.0, 10.0]
     """
+    _check_orientation_keys(orientation)
+    return stereopair_table_from_raw(read_csv_table(path), base_m=base_m,
+                                     f1_mm=f1_mm, f2_mm=f2_mm,
+                                     p_tolerance_mm=p_tolerance_mm,
+                                     **orientation)
+
+
+def _check_orientation_keys(orientation):
     unknown = sorted(set(orientation) - set(_ORIENTATION_KEYS))
     if unknown:
         raise TypeError(f"read_stereopair_table: unknown keyword(s) "
                         f"{', '.join(unknown)}")
+
+
+def stereopair_table_from_raw(t, *, columns=None, base_m=None, f1_mm=None,
+                              f2_mm=None, p_tolerance_mm=0.001, **orientation):
+    """A :class:`StereopairTable` from a :class:`profileshift.tables.RawTable`.
+
+    The reader behind :func:`read_stereopair_table`, for tables that do not
+    come from a CSV file (the QGIS plugin builds the RawTable from a layer
+    with :meth:`RawTable.from_rows`).
+
+    Parameters
+    ----------
+    t : RawTable
+    columns : dict, optional
+        The table's names of the standard columns, e.g.
+        ``{"id": "point", "x1_mm": "xl"}``; ``"p_mm": None`` ignores a
+        parallax column.  Error messages name the table's column.
+    base_m, f1_mm, f2_mm, p_tolerance_mm, **orientation
+        As in :func:`read_stereopair_table`.
+    """
+    _check_orientation_keys(orientation)
+    names = {k: k for k in ("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm", "p_mm")}
+    names.update(columns or {})
+    c_id, c_x1, c_z1, c_x2, c_z2 = (names[k] for k in
+                                    ("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm"))
+    c_p = names["p_mm"]
     if f2_mm is None:
         f2_mm = f1_mm
-    t = read_csv_table(path)
-    t.require("id", "x1_mm", "z1_mm", "x2_mm", "z2_mm")
+    t.require(c_id, c_x1, c_z1, c_x2, c_z2)
     if not len(t):
         raise SurveyError("no data rows; expected one row per point", t.name, 2)
-    ids = t.strings("id")
+    ids = t.strings(c_id)
     first = {}
     for i, pid in enumerate(ids):
         if pid in first:
             raise t.error(f"duplicate id {pid!r} (first at row "
-                          f"{t.row_numbers[first[pid]]})", i, "id")
+                          f"{t.row_numbers[first[pid]]})", i, c_id)
         first[pid] = i
-    has_p = t.has("p_mm")
-    x1 = t.floats("x1_mm")
-    z1 = t.floats("z1_mm")
-    z2 = t.floats("z2_mm")
-    x2 = t.floats("x2_mm", allow_empty=has_p)
-    p = t.floats("p_mm", allow_empty=True) if has_p else None
+    has_p = bool(c_p) and t.has(c_p)
+    x1 = t.floats(c_x1)
+    z1 = t.floats(c_z1)
+    z2 = t.floats(c_z2)
+    x2 = t.floats(c_x2, allow_empty=has_p)
+    p = t.floats(c_p, allow_empty=True) if has_p else None
     if has_p:
         both = np.flatnonzero(np.isnan(x2) & np.isnan(p))
         if both.size:
-            raise t.error("x2_mm and p_mm both empty; expected one of them",
-                          both[0], "x2_mm")
+            raise t.error(f"{c_x2} and {c_p} both empty; expected one of them",
+                          both[0], c_x2)
         bad = np.flatnonzero(np.abs(x1 - x2 - p) > p_tolerance_mm)
         if bad.size:
             i = bad[0]
-            raise t.error(f"p_mm = {p[i]:g} disagrees with x1_mm - x2_mm = "
+            raise t.error(f"{c_p} = {p[i]:g} disagrees with {c_x1} - {c_x2} = "
                           f"{x1[i] - x2[i]:.6g} by more than {p_tolerance_mm} mm",
-                          i, "p_mm")
+                          i, c_p)
         x2 = np.where(np.isnan(x2), x1 - p, x2)
     config = {"base_m": base_m, "f1_mm": f1_mm, "f2_mm": f2_mm, **orientation}
-    return StereopairTable(list(ids), x1, z1, x2, z2, p, config)
+    return StereopairTable(list(ids), x1, z1, x2, z2, p, config, t.name,
+                           np.asarray(t.row_numbers))
+
+
+# -- results: coordinates, standard errors, map coordinates --------------------
+
+#: Default a-priori standard errors of the CLI and the plugin, from the seeds
+#: (docs/stereopair.md, section 9): base taped to 1 : 10 000 (``m_B`` is that
+#: ratio times the base), principal distance known to 0.1 mm, image
+#: coordinates measured to 0.02 mm; the x-parallax is not measured on its own
+#: (``m_p=None``: ``x2`` carries ``m_x``; a stereocomparator such as the
+#: Stecometer measures it to about 0.002 mm); the rolls and the corrections
+#: ``Fx, Fz`` are not given in the seeds and are taken as exact (0).
+DEFAULT_PRECISIONS = {"m_B_ratio": 1e-4, "m_f": 0.1, "m_x": 0.02, "m_z": 0.02,
+                      "m_p": None, "m_alpha": 0.0, "m_Fx": 0.0, "m_Fz": 0.0}
+
+#: Columns of :func:`stereopair_results` (``MAP_COLUMNS`` follow with a station).
+RESULT_COLUMNS = ("id", "X_m", "Y_m", "Z_m", "m_X_m", "m_Y_m", "m_Z_m", "gap_m")
+MAP_COLUMNS = ("E_m", "N_m", "H_m")
+
+_ACCURACY_KEYS = ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2", "convergence",
+                  "method")
+
+
+def _positive(name, v):
+    if v is None or not math.isfinite(v) or v <= 0:
+        raise SurveyError(f"{name} must be a number > 0, got {v!r}")
+
+
+def _finite(name, v):
+    if v is None or not math.isfinite(v):
+        raise SurveyError(f"{name} must be a finite number, got {v!r}")
+
+
+def stereopair_results(table, *, m_B=None, m_f=DEFAULT_PRECISIONS["m_f"],
+                       m_x=DEFAULT_PRECISIONS["m_x"], m_z=DEFAULT_PRECISIONS["m_z"],
+                       m_p=None, m_alpha=0.0, m_Fx=0.0, m_Fz=0.0, station=None,
+                       base_azimuth_deg=None, instrument_height_m=0.0,
+                       grid_scale=1.0):
+    """Coordinates, standard errors and map coordinates of a table's points.
+
+    What the ``profileshift stereo`` command and the QGIS algorithm
+    ``profileshift:stereopair`` compute: :meth:`StereopairTable.intersect`
+    (with the ray gap), :func:`stereopair_accuracy` with the table's
+    orientation and, with a ``station``, :func:`stereo_to_map`.
+
+    Parameters
+    ----------
+    table : StereopairTable
+        With ``base_m``, ``f1_mm``, ``f2_mm`` in its config.
+    m_B : float, optional
+        Standard error of the base, m (default: base / 10 000).
+    m_f, m_x, m_z, m_p, m_alpha, m_Fx, m_Fz : float
+        As in :func:`stereopair_accuracy` (mm, radians); defaults
+        :data:`DEFAULT_PRECISIONS`.
+    station : (E, N, H), optional
+        Map coordinates of the left station mark, m.
+    base_azimuth_deg : float
+        Grid azimuth of the base (needed with ``station``).
+    instrument_height_m, grid_scale : float
+        As in :func:`stereo_to_map`.
+
+    Returns
+    -------
+    dict
+        Ordered columns :data:`RESULT_COLUMNS` (and :data:`MAP_COLUMNS` with a
+        station), numpy arrays (``id`` of str).
+
+    Raises
+    ------
+    SurveyError
+        On a bad configuration, or naming the first row whose rays do not
+        meet in front of the cameras.
+    """
+    cfg = dict(table.config)
+    for k in ("base_m", "f1_mm", "f2_mm"):
+        _positive(k, cfg.get(k))
+    for k in ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2", "convergence",
+              "x01_mm", "z01_mm", "x02_mm", "z02_mm"):
+        if k in cfg:
+            _finite(k, cfg[k])
+    if m_B is None:
+        m_B = DEFAULT_PRECISIONS["m_B_ratio"] * cfg["base_m"]
+    prec = dict(m_B=m_B, m_f=m_f, m_x=m_x, m_z=m_z, m_alpha=m_alpha, m_Fx=m_Fx,
+                m_Fz=m_Fz)
+    if m_p is not None:
+        prec["m_p"] = m_p
+    for k, v in prec.items():
+        if v is None or not math.isfinite(v) or v < 0:
+            raise SurveyError(f"{k} must be a number >= 0, got {v!r}")
+    _finite("grid_scale", grid_scale)
+    _positive("grid_scale", grid_scale)
+    _finite("instrument_height_m", instrument_height_m)
+    if station is not None:
+        if len(station) != 3:
+            raise SurveyError("the station needs E, N and H")
+        for k, v in zip(("station E", "station N", "station H"), station):
+            _finite(k, v)
+        if base_azimuth_deg is None:
+            raise SurveyError("the base azimuth is needed with the station")
+        _finite("base azimuth", base_azimuth_deg)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        X, Y, Z, gap = table.intersect(return_gap=True)
+        bad = np.flatnonzero(~(np.isfinite(X) & np.isfinite(Y) & np.isfinite(Z))
+                             | (Y <= 0))
+        if bad.size:
+            i = int(bad[0])
+            raise table.error(
+                f"point {table.ids[i]!r}: the rays do not meet in front of the "
+                f"cameras (Y = {Y[i]:.6g} m, x-parallax x1 - x2 = "
+                f"{table.x1_mm[i] - table.x2_mm[i]:.6g} mm; expected > 0)", i, None)
+        acc = {k: cfg[k] for k in _ACCURACY_KEYS if k in cfg}
+        mX, mY, mZ = stereopair_accuracy(
+            table.x1_mm, table.z1_mm, table.x2_mm, table.z2_mm, cfg["base_m"],
+            cfg["f1_mm"], cfg["f2_mm"], **prec, **acc)
+    n = len(table.ids)
+    out = {"id": np.array(table.ids, dtype=object)}
+    for k, v in zip(RESULT_COLUMNS[1:], (X, Y, Z, mX, mY, mZ, gap)):
+        out[k] = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+    if station is not None:
+        E, N, H = stereo_to_map(X, Y, Z, station[0], station[1], station[2],
+                                base_azimuth_deg,
+                                instrument_height_m=instrument_height_m,
+                                grid_scale=grid_scale)
+        for k, v in zip(MAP_COLUMNS, (E, N, H)):
+            out[k] = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+    return out

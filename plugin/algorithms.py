@@ -15,6 +15,7 @@ from .alg_benchmark_shifts import BenchmarkShiftsAlgorithm
 from .alg_common_line import CommonLineAlgorithm
 from .alg_displacement_vectors import DisplacementVectorsAlgorithm
 from .alg_run_survey import RunSurveyAlgorithm
+from .alg_stereopair import StereopairAlgorithm
 
 ALGORITHMS = [
     BenchmarkShiftsAlgorithm,
@@ -22,4 +23,5 @@ ALGORITHMS = [
     DisplacementVectorsAlgorithm,
     AccuracyPlanningAlgorithm,
     RunSurveyAlgorithm,
+    StereopairAlgorithm,
 ]
