@@ -295,7 +295,9 @@ def largest_eigenvalue(Q):
 
     Vectorised over leading axes; for 3x3 the trigonometric solution of the
     characteristic cubic (O. K. Smith, Comm. ACM 4, 1961), which batched
-    ``eigh`` needs many times longer for.
+    ``eigh`` needs many times longer for.  Relative precision: rounding for
+    distinct eigenvalues; about sqrt(eps) (1e-8) when the two largest
+    coincide, where the cubic's root is double — ample for an MDD.
 
     Examples
     --------
