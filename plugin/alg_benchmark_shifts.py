@@ -17,6 +17,7 @@ from ..core.tables import RawTable
 from .common import (
     Canceled,
     ProfileShiftAlgorithm,
+    bulk_layer,
     check_projected_metres,
     crs_label,
     progress_callback,
@@ -133,13 +134,25 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
             raise QgsProcessingException(self.invalidSourceError(parameters, key))
         return src, source_name(src, fallback)
 
+    def _table(self, parameters, key, context, fallback, feedback):
+        """(RawTable, name) of a table input (read column-wise when it is an OGR file)."""
+        src, name = self._source(parameters, key, context, fallback)
+        layer = bulk_layer(self, parameters, key, context)
+        return table_from_source(src, name, feedback, layer=layer), name
+
     def build(self, parameters, context, feedback):
         """(Survey, CRS) from the inputs; SurveyError for bad input."""
         bsrc, bname = self._source(parameters, self.BENCHMARKS, context, "benchmarks")
         crs = bsrc.sourceCrs()
         check_projected_metres(crs)
-        bt, E, N = table_from_source(bsrc, bname, feedback, with_xy=True)
-        missing = [h for h in ("E_m", "N_m") if not bt.has(h)]
+        present = {f.name().strip() for f in bsrc.fields()}
+        if {"E_m", "N_m"} <= present:
+            bt = table_from_source(bsrc, bname, feedback,
+                                   layer=bulk_layer(self, parameters, self.BENCHMARKS, context))
+            missing = []
+        else:
+            bt, E, N = table_from_source(bsrc, bname, feedback, with_xy=True)
+            missing = [h for h in ("E_m", "N_m") if not bt.has(h)]
         if missing:
             # coordinates from the points (the layer's CRS is the survey CRS)
             xy = {"E_m": E, "N_m": N}
@@ -149,10 +162,8 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
         tables = {"benchmarks": bt}
         for key, tkey in ((self.PARALLAXES, "parallaxes"), (self.GEODETIC, "geodetic"),
                           (self.TAPING, "taping")):
-            src, name = self._source(parameters, key, context, tkey)
-            tables[tkey] = table_from_source(src, name, feedback)
-        asrc, aname = self._source(parameters, self.ALIGNMENT_TABLE, context, "alignments")
-        at = table_from_source(asrc, aname, feedback)
+            tables[tkey] = self._table(parameters, key, context, tkey, feedback)[0]
+        at = self._table(parameters, self.ALIGNMENT_TABLE, context, "alignments", feedback)[0]
         alignments = []
         for i in range(len(at)):
             d = {}
@@ -174,8 +185,7 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
             alignments.append(d)
         profiles = []
         if parameters.get(self.PROFILE_TABLE):
-            psrc, pname = self._source(parameters, self.PROFILE_TABLE, context, "profiles")
-            pt = table_from_source(psrc, pname, feedback)
+            pt = self._table(parameters, self.PROFILE_TABLE, context, "profiles", feedback)[0]
             pt.require("id")
             for i, pid in enumerate(pt.strings("id")):
                 d = {"id": pid}

@@ -233,13 +233,26 @@ def _clean_column(col):
     return out
 
 
-def table_from_source(source, name, feedback=None, with_xy=False, transform=None):
+def table_from_source(source, name, feedback=None, with_xy=False, transform=None, layer=None):
     """A core RawTable from a feature source; row numbers are the feature ids
     (for a CSV opened with the delimited-text provider: its line numbers, as
     in the CLI's messages).  With ``with_xy`` also returns the point
-    coordinates (transformed with ``transform``) as two arrays."""
+    coordinates (transformed with ``transform``) as two arrays.
+
+    ``layer``: the source's QgsVectorLayer when :func:`bulk_layer` found it
+    readable column-wise (an OGR file read as is): its attributes are then
+    read in bulk with GDAL's Arrow stream, giving the same cells and feature
+    ids as the features would."""
     fields = source.fields()
     header = [f.name() for f in fields]
+    if layer is not None and not with_xy:
+        columns = _ogr_columns(layer, fields, feedback)
+        if columns is not None:
+            cols, fids = columns
+            pairs = [(h, c) for h, c in zip(header, cols) if h.lower() != "fid"]
+            if not pairs:
+                return RawTable.from_rows(name, [], [], fids)
+            return RawTable.from_columns(name, pairs, fids)
     request = QgsFeatureRequest()
     if not with_xy:
         request.setFlags(QgsFeatureRequest.NoGeometry)
@@ -262,18 +275,142 @@ def table_from_source(source, name, feedback=None, with_xy=False, transform=None
                 p = p if hasattr(p, "x") else g.centroid().constGet()
                 xs.append(p.x())
                 ys.append(p.y())
-    if rows:
-        cols = [_clean_column(list(c)) for c in zip(*rows)]
-        # a GeoPackage's primary key "fid" is the row number, not a survey column
-        keep = [j for j, h in enumerate(header) if h.lower() != "fid"]
-        if len(keep) < len(header):
-            cols = [cols[j] for j in keep]
-        rows = [list(r) for r in zip(*cols)]
-    header = [h for h in header if h.lower() != "fid"]
-    table = RawTable.from_rows(name, header, rows, np.asarray(fids, dtype=np.int64))
+    # a GeoPackage's primary key "fid" is the row number, not a survey column
+    keep = [j for j, h in enumerate(header) if h.lower() != "fid"]
+    fids = np.asarray(fids, dtype=np.int64)
+    if keep:
+        cols = [_clean_column(list(c)) for c in zip(*rows)] if rows else [[] for _ in header]
+        table = RawTable.from_columns(name, [(header[j], cols[j]) for j in keep], fids)
+    else:
+        table = RawTable.from_rows(name, [], [], fids)
     if with_xy:
         return table, np.asarray(xs, float), np.asarray(ys, float)
     return table
+
+
+def bulk_layer(alg, parameters, key, context):
+    """The QgsVectorLayer behind a source parameter when its attributes can be
+    read column-wise from the file with GDAL (provider 'ogr', no subset, no
+    edits, no selection or feature limit), else None."""
+    try:
+        from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProviderRegistry
+        value = parameters.get(key)
+        if isinstance(value, QgsProcessingFeatureSourceDefinition):
+            if value.selectedFeaturesOnly or value.featureLimit not in (-1, None) \
+                    or getattr(value, "filterExpression", ""):
+                return None
+        layer = alg.parameterAsVectorLayer(parameters, key, context)
+        if not isinstance(layer, QgsVectorLayer) or not layer.isValid() \
+                or layer.providerType() != "ogr" or layer.isEditable() or layer.subsetString():
+            return None
+        if layer.dataProvider().encoding().lower().replace("-", "") != "utf8":
+            return None
+        parts = QgsProviderRegistry.instance().decodeUri("ogr", layer.source())
+        for k, v in parts.items():
+            if k not in ("path", "layerName", "layerId", "openOptions") and _given(v):
+                return None
+        if not os.path.isfile(parts.get("path") or ""):
+            return None
+        from osgeo import ogr  # noqa: F401 (GDAL's Python bindings, as QGIS ships them)
+        if not hasattr(ogr.Layer, "GetArrowStreamAsNumPy"):
+            return None
+        return layer
+    except Exception:  # noqa: BLE001 - no bulk path: the features are read
+        return None
+
+
+def _given(v):
+    if v is None or (isinstance(v, QVariant) and v.isNull()):
+        return False
+    return bool(v) if isinstance(v, (str, list, dict, tuple)) else True
+
+
+def _ogr_columns(layer, fields, feedback):
+    """The layer's attributes as columns read with GDAL's Arrow stream:
+    ([list of cells per field of ``fields``], fids), cells as QGIS gives them
+    (str, int, float, None); None when a field is of a type this path does
+    not read exactly like QGIS (dates, booleans, JSON, binary, float32, ...)."""
+    try:
+        from osgeo import gdal, ogr
+        from qgis.core import QgsProviderRegistry
+        parts = QgsProviderRegistry.instance().decodeUri("ogr", layer.source())
+        opts = parts.get("openOptions")
+        opts = [str(o) for o in opts] if isinstance(opts, (list, tuple)) else []
+        ds = gdal.OpenEx(parts["path"], gdal.OF_VECTOR | gdal.OF_READONLY, open_options=opts)
+        if ds is None:
+            return None
+        lname, lid = parts.get("layerName"), parts.get("layerId")
+        if _given(lname):
+            lyr = ds.GetLayerByName(str(lname))
+        elif _given(lid):
+            lyr = ds.GetLayer(int(lid))
+        elif ds.GetLayerCount() == 1:
+            lyr = ds.GetLayer(0)
+        else:
+            return None
+        if lyr is None:
+            return None
+        defn = lyr.GetLayerDefn()
+        fid_name = lyr.GetFIDColumn() or "OGC_FID"
+        ogr_names = [defn.GetFieldDefn(j).GetName() for j in range(defn.GetFieldCount())]
+        if fid_name in ogr_names:
+            return None
+        exact = {ogr.OFTString: QVariant.String, ogr.OFTInteger: QVariant.Int,
+                 ogr.OFTInteger64: QVariant.LongLong, ogr.OFTReal: QVariant.Double}
+        wanted = []   # (kind, arrow column) per QGIS field; kind None: the fid column
+        for f in fields:
+            fname = f.name()
+            if fname == fid_name and fname.lower() == "fid" and fname not in ogr_names:
+                wanted.append((None, fid_name))
+                continue
+            j = defn.GetFieldIndex(fname)
+            if j < 0 or ogr_names[j] != fname:
+                return None
+            fd = defn.GetFieldDefn(j)
+            if fd.GetType() not in exact or fd.GetSubType() != ogr.OFSTNone \
+                    or exact[fd.GetType()] != f.type():
+                return None
+            wanted.append((fd.GetType(), fname))
+        used = {c for _, c in wanted}
+        lyr.SetIgnoredFields([n for n in ogr_names if n not in used] + ["OGR_GEOMETRY", "OGR_STYLE"])
+        pieces, fids = [[] for _ in wanted], []
+        lyr.ResetReading()
+        stream = lyr.GetArrowStreamAsNumPy(options=["INCLUDE_FID=YES", "USE_MASKED_ARRAYS=YES",
+                                                    "MAX_FEATURES_IN_BATCH=65536"])
+        for batch in stream:
+            if feedback is not None and feedback.isCanceled():
+                raise Canceled()
+            fids.append(np.asarray(batch[fid_name], dtype=np.int64))
+            for k, (kind, col) in enumerate(wanted):
+                pieces[k].append(_cells(batch[col], kind == ogr.OFTString))
+        fids = np.concatenate(fids) if fids else np.zeros(0, np.int64)
+        count = layer.featureCount()
+        if count >= 0 and count != len(fids):
+            return None
+        cols = [[v for p in ps for v in p] if len(ps) != 1 else ps[0] for ps in pieces]
+        return cols, fids
+    except Canceled:
+        raise
+    except Exception:  # noqa: BLE001 - GDAL could not: the features are read
+        return None
+
+
+def _cells(a, text):
+    """Python cells of one Arrow column (masked -> None; text decoded as UTF-8)."""
+    mask = np.ma.getmaskarray(a)
+    data = np.ma.getdata(a)
+    if text:
+        if data.dtype.kind == "S" and (data.size == 0 or data.view(np.uint8).max() < 128):
+            out = data.astype(str).tolist()   # ASCII: one C cast
+        else:
+            out = [v if isinstance(v, str) else bytes(v).decode("utf-8", "replace")
+                   for v in data.tolist()]
+    else:
+        out = data.tolist()
+    if mask.any():
+        for i in np.flatnonzero(mask).tolist():
+            out[i] = None
+    return out
 
 
 # ---- CRS ------------------------------------------------------------------
@@ -399,23 +536,53 @@ def attribute_rows(columns, names):
     return [list(r) for r in zip(*cols)] if cols else []
 
 
-def _wkb_buffer(coords, polygon):
-    """WKB of n lines (or single-ring polygons) of m vertices: (bytes, size)."""
+def _wkb_buffer(coords, kind):
+    """WKB of n points ([n, 2]), lines or single-ring polygons ([n, m, 2]),
+    packed with numpy in one go: (bytes, size of one geometry)."""
     coords = np.ascontiguousarray(coords, dtype="<f8")
-    n, m = coords.shape[0], coords.shape[1]
-    if polygon:
-        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("r", "<u4"), ("n", "<u4"),
-                       ("xy", "<f8", (m, 2))])
+    n = coords.shape[0]
+    if kind == "point":
+        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("xy", "<f8", (2,))])
     else:
-        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("n", "<u4"), ("xy", "<f8", (m, 2))])
+        m = coords.shape[1]
+        head = [("bo", "u1"), ("t", "<u4")] + ([("r", "<u4")] if kind == "polygon" else [])
+        dt = np.dtype(head + [("n", "<u4"), ("xy", "<f8", (m, 2))])
     arr = np.zeros(n, dtype=dt)
     arr["bo"] = 1
-    arr["t"] = 3 if polygon else 2
-    if polygon:
+    arr["t"] = {"point": 1, "line": 2, "polygon": 3}[kind]
+    if kind == "polygon":
         arr["r"] = 1
-    arr["n"] = m
-    arr["xy"] = coords
+    if kind != "point":
+        arr["n"] = coords.shape[1]
+    arr["xy"] = coords.reshape((n,) + dt["xy"].shape)
     return arr.tobytes(), dt.itemsize
+
+
+class WkbGeometries:
+    """Geometries of core coordinate arrays, made on demand from one WKB
+    buffer: ``geoms[i]`` is a QgsGeometry (empty where a coordinate is NaN).
+
+    kind: 'point' (coords [n, 2]), 'line' ([n, m, 2]) or 'polygon' ([n, m, 2],
+    closed rings)."""
+
+    def __init__(self, coords, kind):
+        coords = np.asarray(coords, float)
+        self.n = coords.shape[0]
+        self.ok = (np.isfinite(coords).all(axis=tuple(range(1, coords.ndim)))
+                   if coords.ndim > 1 else np.zeros(self.n, dtype=bool)).tolist()
+        if self.n and coords.ndim > 1:
+            self.buf, self.size = _wkb_buffer(np.nan_to_num(coords), kind)
+        else:
+            self.buf, self.size = b"", 0
+
+    def __len__(self):
+        return self.n
+
+    def __getitem__(self, i):
+        g = QgsGeometry()
+        if self.ok[i]:
+            g.fromWkb(self.buf[i * self.size:(i + 1) * self.size])
+        return g
 
 
 def geometries(coords, kind):
@@ -424,44 +591,47 @@ def geometries(coords, kind):
     kind: 'point' (coords [n, 2]), 'line' ([n, m, 2]) or 'polygon' ([n, m, 2],
     closed rings).  Rows with any NaN get an empty geometry.
     """
-    coords = np.asarray(coords, float)
-    n = coords.shape[0]
-    ok = np.isfinite(coords).all(axis=tuple(range(1, coords.ndim))) if coords.ndim > 1 \
-        else np.zeros(n, dtype=bool)
-    out = []
-    if kind == "point":
-        for i in range(n):
-            out.append(QgsGeometry(QgsPoint(coords[i, 0], coords[i, 1])) if ok[i] else QgsGeometry())
-        return out
-    buf, size = _wkb_buffer(np.nan_to_num(coords), kind == "polygon")
-    for i in range(n):
-        g = QgsGeometry()
-        if ok[i]:
-            g.fromWkb(buf[i * size:(i + 1) * size])
-        out.append(g)
-    return out
+    g = WkbGeometries(coords, kind)
+    return [g[i] for i in range(len(g))]
 
 
 def write_features(sink, fields, rows, geoms, feedback, lo, hi):
-    """Add features in chunks, with progress in [lo, hi]; raises Canceled."""
+    """Add features in chunks, with progress in [lo, hi]; raises Canceled.
+
+    ``rows``: attribute lists (or a callable(start, stop) giving those of a
+    chunk); ``geoms``: QgsGeometry sequence (e.g. :class:`WkbGeometries`) or None."""
     if sink is None:
         return
-    n = len(rows)
+    n = len(geoms) if callable(rows) else len(rows)
     for start in range(0, n, CHUNK):
         if feedback is not None and feedback.isCanceled():
             raise Canceled()
+        stop = min(n, start + CHUNK)
+        chunk = rows(start, stop) if callable(rows) else rows[start:stop]
         feats = []
-        for i in range(start, min(n, start + CHUNK)):
+        append = feats.append
+        for i, attrs in enumerate(chunk, start):
             f = QgsFeature(fields)
-            f.setAttributes(rows[i])
+            f.setAttributes(attrs)
             if geoms is not None:
                 f.setGeometry(geoms[i])
-            feats.append(f)
+            append(f)
         if not sink.addFeatures(feats, QgsFeatureSink.FastInsert):
             raise QgsProcessingException("could not write features: " + str(
                 sink.lastError() if hasattr(sink, "lastError") else ""))
         if feedback is not None and n:
-            feedback.setProgress(lo + (hi - lo) * min(n, start + CHUNK) / n)
+            feedback.setProgress(lo + (hi - lo) * stop / n)
+
+
+def column_rows(columns, names):
+    """callable(start, stop) -> attribute lists of those rows (for write_features)."""
+    cols = [np.asarray(columns[k]) for k in names]
+
+    def rows(start, stop):
+        part = [column_values(c[start:stop]) for c in cols]
+        return [list(r) for r in zip(*part)] if part else [[] for _ in range(stop - start)]
+
+    return rows
 
 
 def check_fields(source, names, layer_label):

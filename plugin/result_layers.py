@@ -16,7 +16,8 @@ from qgis.PyQt.QtXml import QDomDocument
 
 from ..core import gpkg as core_layers
 from ..core import styles as core_styles
-from .common import Canceled, StylePostProcessor, attribute_rows, fields_for, geometries, write_features
+from .common import (Canceled, StylePostProcessor, WkbGeometries, column_rows, fields_for,
+                     write_features)
 
 EXAGGERATION = "EXAGGERATION"
 CONFIDENCE = "CONFIDENCE"
@@ -122,8 +123,8 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
             if key not in sinks:
                 continue
             n = len(coords)
-            rows = attribute_rows(cols, order)
-            geoms = geometries(coords, kind)
+            rows = column_rows(cols, order)
+            geoms = WkbGeometries(coords, kind)
             a = lo + (hi - lo) * done / total
             b = lo + (hi - lo) * (done + n) / total
             write_features(sinks.get(key), fields, rows, geoms, feedback, a, b)

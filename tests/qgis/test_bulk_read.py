@@ -1,0 +1,152 @@
+"""OGR layers (GeoPackage) are read column-wise with GDAL's Arrow stream: the
+same cells, the same row numbers (feature ids), the same numbers and the same
+messages as reading their features one by one."""
+
+import csv
+import importlib
+
+import numpy as np
+import pytest
+from qgis.core import QgsProcessingException, QgsVectorLayer
+
+from demo_layers import demo_dir, layer_columns, shift_parameters
+from plugin_harness import PLUGIN_NAME
+
+ogr = pytest.importorskip("osgeo.ogr")
+if not hasattr(ogr.Layer, "GetArrowStreamAsNumPy"):
+    pytest.skip("GDAL < 3.6: no Arrow stream", allow_module_level=True)
+
+TABLES = ("benchmarks", "parallaxes", "geodetic", "taping")
+INTEGERS = {"plate"}
+TEXT = {"id", "profile", "alignment", "pass"}
+
+
+def _common(plugin_package):
+    return importlib.import_module(PLUGIN_NAME + ".plugin.common")
+
+
+def _gpkg(folder, table, edit=None):
+    """The demo CSV as a typed GeoPackage table (empty cells NULL); ``edit``:
+    {(row index, column): value}."""
+    from osgeo import osr
+    with open(demo_dir() / (table + ".csv"), newline="") as fh:
+        rows = list(csv.reader(fh))
+    header, rows = rows[0], [r for r in rows[1:] if any(c.strip() for c in r)]
+    path = folder / (table + ".gpkg")
+    ds = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
+    points = table == "benchmarks"
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(32635)
+    lyr = ds.CreateLayer(table, srs if points else None,
+                         ogr.wkbPoint if points else ogr.wkbNone)
+    for h in header:
+        kind = ogr.OFTInteger if h in INTEGERS else ogr.OFTString if h in TEXT else ogr.OFTReal
+        lyr.CreateField(ogr.FieldDefn(h, kind))
+    lyr.StartTransaction()
+    for i, r in enumerate(rows):
+        f = ogr.Feature(lyr.GetLayerDefn())
+        for h, v in zip(header, r):
+            v = (edit or {}).get((i, h), v)
+            if v is None or (v.strip() == "" and h not in TEXT):
+                f.SetFieldNull(h)
+            elif h in INTEGERS:
+                f.SetField(h, int(v))
+            elif h in TEXT:
+                f.SetField(h, v)
+            else:
+                f.SetField(h, float(v))
+        if points:
+            d = dict(zip(header, r))
+            f.SetGeometry(ogr.CreateGeometryFromWkt("POINT (%s %s)" % (d["E_m"], d["N_m"])))
+        lyr.CreateFeature(f)
+    lyr.CommitTransaction()
+    ds = None
+    layer = QgsVectorLayer(str(path), table, "ogr")
+    assert layer.isValid() and layer.providerType() == "ogr"
+    return layer
+
+
+@pytest.fixture(scope="module")
+def gpkg_layers(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("gpkg")
+    return {t: _gpkg(folder, t) for t in TABLES}
+
+
+def test_bulk_cells_are_the_features_cells(plugin_package, gpkg_layers):
+    common = _common(plugin_package)
+    for name, layer in gpkg_layers.items():
+        assert common._ogr_columns(layer, layer.fields(), None) is not None, name
+        slow = common.table_from_source(layer, name)
+        fast = common.table_from_source(layer, name, layer=layer)
+        assert fast.header == slow.header and "fid" not in fast.header
+        assert list(fast.row_numbers) == list(slow.row_numbers) == [f.id() for f in
+                                                                   layer.getFeatures()]
+        for h in slow.header:
+            a, b = slow.raw(h), fast.raw(h)
+            assert a == b and list(map(type, a)) == list(map(type, b)), (name, h)
+
+
+def test_not_read_in_bulk(plugin_package, gpkg_layers, tmp_path):
+    common = _common(plugin_package)
+    layer = gpkg_layers["geodetic"]
+    sub = QgsVectorLayer(layer.source(), "sub", "ogr")
+    sub.setSubsetString("\"dE_mm\" > 0")
+    params = {"A": sub, "B": layer}
+
+    class Alg:
+        def parameterAsVectorLayer(self, parameters, key, context):  # noqa: N802
+            return parameters[key]
+
+    assert common.bulk_layer(Alg(), params, "A", None) is None
+    assert common.bulk_layer(Alg(), params, "B", None) is layer
+    edited = QgsVectorLayer(layer.source(), "edited", "ogr")
+    edited.startEditing()
+    assert common.bulk_layer(Alg(), {"A": edited}, "A", None) is None
+    edited.rollBack()
+
+
+def _gpkg_parameters(layers, **extra):
+    params = shift_parameters(GRID_SCALE=1.0, EXAGGERATION=500.0, **extra)
+    params.update(BENCHMARKS=layers["benchmarks"], PARALLAXES=layers["parallaxes"],
+                  GEODETIC=layers["geodetic"], TAPING=layers["taping"])
+    return params
+
+
+def test_gpkg_inputs_give_the_csv_numbers(run_algorithm, gpkg_layers):
+    ref = run_algorithm("benchmarkshifts", shift_parameters(GRID_SCALE=1.0, EXAGGERATION=500.0))
+    out = run_algorithm("benchmarkshifts", _gpkg_parameters(gpkg_layers))
+    for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
+        a, b = layer_columns(ref[key]), layer_columns(out[key])
+        assert list(a) == list(b), key
+        for col in a:
+            if col in ("survey",):
+                continue
+            va, vb = a[col], b[col]
+            if all(isinstance(v, (float, int)) or v is None for v in va + vb):
+                x = np.array([np.nan if v is None else v for v in va], float)
+                y = np.array([np.nan if v is None else v for v in vb], float)
+                assert np.array_equal(x, y, equal_nan=True), (key, col)
+            else:
+                assert va == vb, (key, col)
+        ga = [f.geometry().asWkt(12) for f in ref[key].getFeatures()]
+        gb = [f.geometry().asWkt(12) for f in out[key].getFeatures()]
+        assert ga == gb, key
+
+
+@pytest.mark.parametrize("table,row,column", [
+    ("parallaxes", 11, "px_mm"),
+    ("taping", 3, "d_along_mm"),
+    ("benchmarks", 5, "id"),
+])
+def test_bulk_messages_are_the_features_messages(run_algorithm, plugin_package, gpkg_layers,
+                                                 tmp_path, monkeypatch, table, row, column):
+    layers = dict(gpkg_layers)
+    layers[table] = _gpkg(tmp_path, table, {(row, column): None})
+    with pytest.raises(QgsProcessingException) as fast:
+        run_algorithm("benchmarkshifts", _gpkg_parameters(layers))
+    monkeypatch.setattr(_common(plugin_package), "_ogr_columns", lambda *a: None)
+    with pytest.raises(QgsProcessingException) as slow:
+        run_algorithm("benchmarkshifts", _gpkg_parameters(layers))
+    assert str(fast.value) == str(slow.value)
+    fid = [f.id() for f in layers[table].getFeatures()][row]
+    assert str(fast.value).startswith("%s, row %d" % (table, fid)), str(fast.value)
