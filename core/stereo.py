@@ -800,8 +800,7 @@ def stereopair_table_from_raw(t, *, columns=None, base_m=None, f1_mm=None,
 #: (``m_p=None``: ``x2`` carries ``m_x``; a stereocomparator such as the
 #: Stecometer measures it to about 0.002 mm); the rolls and the corrections
 #: ``Fx, Fz`` are not given in the seeds and are taken as exact (0).
-DEFAULT_PRECISIONS = {"m_B_ratio": 1e-4, "m_f": 0.1, "m_x": 0.02, "m_z": 0.02,
-                      "m_p": None, "m_alpha": 0.0, "m_Fx": 0.0, "m_Fz": 0.0}
+from .stereo_defaults import DEFAULT_PRECISIONS  # noqa: E402  (shared with the CLI)
 
 #: Columns of :func:`stereopair_results` (``MAP_COLUMNS`` follow with a station).
 RESULT_COLUMNS = ("id", "X_m", "Y_m", "Z_m", "m_X_m", "m_Y_m", "m_Z_m", "gap_m")

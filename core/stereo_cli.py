@@ -26,7 +26,7 @@ def _fill(*paragraphs):
 
 
 def add_command(sub):
-    from .stereo import DEFAULT_PRECISIONS as D
+    from .stereo_defaults import DEFAULT_PRECISIONS as D
     s = sub.add_parser(
         "stereo", help="coordinates of points from a stereopair measurement table (Blyumin)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
