@@ -119,7 +119,8 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
         cols = {k: np.asarray(c[k])[idx][good] for k in keep}
         cols["semi_major_mm"], cols["semi_minor_mm"] = a[good], b[good]
         cols["major_azimuth_deg"] = az[good]
-        cols["confidence"] = _const(int(good.sum()), np.nan if confidence is None
+        # probability of the drawn ellipse: 1-sigma (0.3935 in 2D) unless chosen
+        cols["confidence"] = _const(int(good.sum()), 0.3935 if confidence is None
                                     else float(confidence), float)
         cols["exaggeration"] = _const(int(good.sum()), x, float)
         out["ellipses"] = (cols, rings[good])

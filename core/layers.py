@@ -213,12 +213,13 @@ def profile_lines(meta):
     -------
     coords : ndarray, shape (n, 2, 2)
     attrs : dict of lists
-        ``id, first, last, length_m`` (grid length of the common line, m),
+        ``id, first, last, length_m`` (ground length of the common line, m),
+        ``grid_length_m``,
         ``azimuth_deg`` (grid) and, with the convergence known,
         ``convergence_deg``/``true_azimuth_deg``.
     """
     items = meta.get("profiles", [])
-    coords, attrs = _lines(items, ["id", "length_m", "azimuth_deg"])
+    coords, attrs = _lines(items, ["id", "length_m", "grid_length_m", "azimuth_deg"])
     attrs["first"] = [it["common_line"][0] for it in items]
     attrs["last"] = [it["common_line"][1] for it in items]
     _true_azimuth(meta, attrs, [None] * len(items))

@@ -366,8 +366,20 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
 
     # pointing precision from the pass differences, pooled per alignment: m = 1/2 sqrt([dd]/n)
     sig = _pooled_pass_precision(survey, pm, ga, A)
+    # without forward/backward pairs there is no pass precision: the photogrammetric
+    # term then comes from the plate scatter (Bessel), as in Burak's (13)-(14)
+    no_pairs = np.isnan(sig).any(axis=1)
+    for a in np.flatnonzero(no_pairs):
+        warnings.append(f"{survey.alignments[a].id}: no pointing has both a forward and a "
+                        "backward pass: the pass tolerance was not checked, and the image "
+                        "precision in mp_dX_mm, mp_dZ_mm comes from the plate scatter "
+                        "(Bessel) instead of the pass differences (set [options] "
+                        "parallax_sigma_mm to give it)")
     mp_dX, mp_dZ = apriori(geo, survey, gb, a_b, x0[gb], z0[gb], ctl, x0[ctl], z0[ctl],
-                           zO_raw0, sig, n_used)
+                           zO_raw0, np.where(np.isnan(sig), 0.0, sig), n_used)
+    fb = no_pairs[a_b]
+    mp_dX = np.where(fb, np.hypot(mp_dX, m_dX), mp_dX)
+    mp_dZ = np.where(fb, np.hypot(mp_dZ, m_dZ), mp_dZ)
     tick(0.9)
     plate_detail = dict(dX=dX_k, dZ=dZ_k, used=use, kappa=kappa, omega=omega,
                         plate_ok=plate_ok, pass_diff_px=pm["dpx"], pass_diff_pz=pm["dpz"])

@@ -57,7 +57,9 @@ class Results:
 
     @property
     def names(self):
-        return list(self.columns)
+        """Column order for writers: results first, the survey's extra columns last."""
+        extra = [n for n in self.meta.get("extra_columns", []) if n in self.columns]
+        return [n for n in self.columns if n not in extra] + extra
 
     def row(self, bid):
         """The row of benchmark ``bid`` as a dict."""
@@ -76,8 +78,7 @@ class Results:
             if n in INT_COLUMNS:
                 fmt.append(lambda v: str(int(v)))
             elif c.dtype.kind == "f":
-                fmt.append(lambda v, d=decimals: "" if not math.isfinite(v) else f"{v:.{d}f}"
-                           if abs(v) < 1e5 else f"{v:.4f}")
+                fmt.append(lambda v, d=decimals: _fmt_float(v, d))
             else:
                 fmt.append(str)
         for i in range(len(self)):
@@ -143,9 +144,10 @@ class Results:
         out["dX_mm"][rows] = np.where(has_frame, dXg, np.nan)
         out["d_along_mm"][rows] = np.where(has_frame, dYg, np.nan)
         out["dZ_mm"][rows] = np.where(has_frame, dZg, np.nan)
-        for c in ("m_dX_mm", "mp_dX_mm", "m_along_mm"):
+        # geodetic rows: their errors are a-priori ones (m_* is for plates and passes)
+        for c in ("mp_dX_mm", "m_along_mm"):
             out[c][rows] = g.m_plan[gi] / kk
-        for c in ("m_dZ_mm", "mp_dZ_mm", "m_dH_mm"):
+        for c in ("mp_dZ_mm", "m_dH_mm"):
             out[c][rows] = g.m_H[gi]
         out["cov_EE_mm2"][rows] = g.m_plan[gi] ** 2
         out["cov_NN_mm2"][rows] = g.m_plan[gi] ** 2
@@ -189,7 +191,15 @@ class Results:
         for name, col in bm.extra.items():
             if name not in out:
                 out[name] = col
+        meta["extra_columns"] = [n for n in bm.extra if n in out]
         return cls(out, meta, plates)
+
+
+def _fmt_float(v, decimals):
+    if not math.isfinite(v):
+        return ""
+    s = f"{v:.{decimals}f}"
+    return s[1:] if s.startswith("-") and float(s) == 0.0 else s    # no "-0.0000"
 
 
 def _empty(n):
@@ -272,6 +282,14 @@ def _covariance_columns(survey, out, b, cov, az_b, kb, rows, g, gi, kk, k_row):
                                                  + qN * cN * nn) / k ** 2
 
 
+def _profile_scale(survey, geo, pid):
+    """Grid factor of a profile: the mean of its alignments' (1 without alignments)."""
+    k = [geo.grid_scale[j] for j, a in enumerate(survey.alignments) if a.profile == pid]
+    if not k:
+        k = list(np.atleast_1d(geo.grid_scale)[:1]) or [1.0]
+    return float(np.mean(k))
+
+
 def _meta(survey, geo, method, corrected, sigma, alpha, plates, warnings):
     bm = survey.benchmarks
     bi = survey.benchmark_index()
@@ -298,7 +316,10 @@ def _meta(survey, geo, method, corrected, sigma, alpha, plates, warnings):
                        E=(float(bm.E[i0]), float(bm.E[i1])), N=(float(bm.N[i0]), float(bm.N[i1])),
                        azimuth_deg=float(frames.grid_azimuth(bm.E[i1] - bm.E[i0],
                                                              bm.N[i1] - bm.N[i0])),
-                       length_m=float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0]))))
+                       length_m=float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
+                                      / _profile_scale(survey, geo, p.id)),
+                       grid_length_m=float(np.hypot(bm.E[i1] - bm.E[i0],
+                                                    bm.N[i1] - bm.N[i0]))))
     return dict(survey=survey.name, source=survey.source, crs=survey.crs,
                 epochs=list(survey.epochs), method=method,
                 focal_length_mm=survey.focal_length_mm,

@@ -24,7 +24,7 @@ __all__ = ["add_significance", "SIGNIFICANCE_COLUMNS", "covariance_map"]
 
 SIGNIFICANCE_COLUMNS = [
     "T_3d", "p_3d", "moving", "T_h", "p_h", "moving_h", "mdd_3d_mm", "mdd_h_mm",
-    "ell_a_mm", "ell_b_mm", "ell_azimuth_deg",
+    "ell95_a_mm", "ell95_b_mm", "ell95_azimuth_deg",
 ]
 
 
@@ -72,7 +72,7 @@ def add_significance(results, alpha=0.05, conf=0.95, beta=0.20):
     Columns added (:data:`SIGNIFICANCE_COLUMNS`): ``T_3d``, ``p_3d``,
     ``moving`` (3D test at ``alpha``), ``T_h``, ``p_h``, ``moving_h``
     (horizontal), ``mdd_3d_mm``, ``mdd_h_mm`` (Baarda, worst direction),
-    ``ell_a_mm``, ``ell_b_mm``, ``ell_azimuth_deg`` (horizontal ellipse at
+    ``ell95_a_mm``, ``ell95_b_mm``, ``ell95_azimuth_deg`` (horizontal ellipse at
     ``conf``, grid mm, azimuth of the major axis).  Rows without a finite shift or
     a positive definite covariance get NaN and ``moving = False``.
     ``results.meta["significance"]`` records the levels and critical values.
@@ -101,7 +101,7 @@ def add_significance(results, alpha=0.05, conf=0.95, beta=0.20):
                                                                   t2.moving)
         out["mdd_h_mm"][okh] = minimal_detectable_displacement(Qh, alpha, beta)
         a, b, az = error_ellipse(Qh, conf=conf)
-        out["ell_a_mm"][okh], out["ell_b_mm"][okh], out["ell_azimuth_deg"][okh] = a, b, az
+        out["ell95_a_mm"][okh], out["ell95_b_mm"][okh], out["ell95_azimuth_deg"][okh] = a, b, az
         crit2 = float(t2.critical)
     for c in SIGNIFICANCE_COLUMNS:
         results.columns[c] = out[c]

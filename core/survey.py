@@ -428,6 +428,19 @@ def build_survey(data, tables, source="", meta=None):
         dh = _get(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
         df = _get(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
                   required=False)
+        if not 0.0 <= h <= 10.0:
+            raise meta.error(f"instrument_height_m must be the height of the projection "
+                             f"centre above the station mark, 0 to 10 m; got {h}",
+                             "instrument_height_m", "alignment", j)
+        if not -2000.0 <= dh <= 2000.0 or h + dh / 1000.0 < 0.0:
+            raise meta.error(f"instrument_height_change_mm {dh} would put the current "
+                             f"projection centre {h + dh / 1000.0:.3f} m above the mark: "
+                             "expected a change of at most 2 m that keeps it above the mark",
+                             "instrument_height_change_mm", "alignment", j)
+        if not abs(df) <= 0.01 * f:
+            raise meta.error(f"focal_length_change_mm {df} is more than 1 % of the focal "
+                             f"length {f} mm: a change of f between series is a fraction of a "
+                             "millimetre", "focal_length_change_mm", "alignment", j)
         alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
     al_index = {a.id: j for j, a in enumerate(alignments)}
     for i, aid in enumerate(bm.alignment):

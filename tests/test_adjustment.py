@@ -351,8 +351,8 @@ def test_significance_columns_for_every_method(demo_path, method):
     Q = np.stack([np.stack([res["cov_EE_mm2"], res["cov_EN_mm2"]], -1),
                   np.stack([res["cov_EN_mm2"], res["cov_NN_mm2"]], -1)], -2)[b]
     a, bb, az = error_ellipse(Q, conf=0.95)
-    np.testing.assert_allclose(res["ell_a_mm"][b], a)
-    np.testing.assert_allclose(res["ell_azimuth_deg"][b], az)
+    np.testing.assert_allclose(res["ell95_a_mm"][b], a)
+    np.testing.assert_allclose(res["ell95_azimuth_deg"][b], az)
     assert res.meta["significance"]["critical_3d"] == pytest.approx(chi2_ppf(0.95, 3))
     # geodetic rows (stations, targets, controls) are tested on their geodetic errors
     g = np.isin(res["role"], ["station", "target", "control"])

@@ -180,3 +180,31 @@ def test_cli_exit_status_and_no_traceback_in_a_subprocess(survey):
     assert p.returncode == 2
     assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
     assert "benchmarks.csv, row 1, column alignment: missing column" in p.stderr
+
+
+@pytest.mark.parametrize("old,new,key", [
+    ("focal_length_change_mm = 0.0", "focal_length_change_mm = -190.0",
+     "alignment[0].focal_length_change_mm"),
+    ("instrument_height_m = 1.45", "instrument_height_m = -3.0",
+     "alignment[0].instrument_height_m"),
+    ("instrument_height_change_mm = 165.3", "instrument_height_change_mm = -1500.0",
+     "alignment[0].instrument_height_change_mm"),
+])
+def test_impossible_camera_values(survey, capsys, old, new, key):
+    edit_toml(survey / "survey.toml", old, new)
+    run_bad(survey, capsys, "survey.toml", "line ", key)
+
+
+def test_missing_backward_pass_falls_back_on_plate_scatter(survey, capsys):
+    """Only forward pointings: a warning, and a-priori errors from the plate scatter."""
+    t = rows(survey / "parallaxes.csv")
+    write(survey / "parallaxes.csv", [t[0]] + [r for r in t[1:] if r[3] == "F"])
+    out = survey.parent / "out"
+    assert main(["run", str(survey / "survey.toml"), "-o", str(out), "--format", "csv",
+                 "--no-pictures"]) == 0
+    err = capsys.readouterr()
+    assert "pass tolerance was not checked" in err.out + err.err
+    res = list(csv.DictReader(open(out / "results.csv")))
+    r5 = next(r for r in res if r["id"] == "R5")
+    assert float(r5["mp_dX_mm"]) >= float(r5["m_dX_mm"]) > 0
+    assert r5["T_3d"] != "" and r5["moving"] == "True"        # a 270 mm shift is moving
