@@ -383,6 +383,10 @@ def _ogr_columns(layer, fields, feedback):
             fids.append(np.asarray(batch[fid_name], dtype=np.int64))
             for k, (kind, col) in enumerate(wanted):
                 pieces[k].append(_cells(batch[col], kind == ogr.OFTString))
+        # release in order: the stream, then the layer, then the dataset
+        batch = stream = None
+        lyr = None
+        ds = None
         fids = np.concatenate(fids) if fids else np.zeros(0, np.int64)
         count = layer.featureCount()
         if count >= 0 and count != len(fids):

@@ -3,6 +3,7 @@ same cells, the same row numbers (feature ids), the same numbers and the same
 messages as reading their features one by one."""
 
 import csv
+import gc
 import importlib
 
 import numpy as np
@@ -66,10 +67,19 @@ def _gpkg(folder, table, edit=None):
     return layer
 
 
+BAD = (("parallaxes", 11, "px_mm"), ("taping", 3, "d_along_mm"), ("benchmarks", 5, "id"))
+
+
 @pytest.fixture(scope="module")
 def gpkg_layers(tmp_path_factory):
     folder = tmp_path_factory.mktemp("gpkg")
-    return {t: _gpkg(folder, t) for t in TABLES}
+    (folder / "bad").mkdir()
+    layers = {t: _gpkg(folder, t) for t in TABLES}
+    for table, row, column in BAD:
+        layers["bad " + table] = _gpkg(folder / "bad", table, {(row, column): None})
+    yield layers
+    layers.clear()  # no layer may outlive QgsApplication.exitQgis()
+    gc.collect()
 
 
 def test_bulk_cells_are_the_features_cells(plugin_package, gpkg_layers):
@@ -103,6 +113,8 @@ def test_not_read_in_bulk(plugin_package, gpkg_layers, tmp_path):
     edited.startEditing()
     assert common.bulk_layer(Alg(), {"A": edited}, "A", None) is None
     edited.rollBack()
+    del sub, edited, params
+    gc.collect()
 
 
 def _gpkg_parameters(layers, **extra):
@@ -133,20 +145,19 @@ def test_gpkg_inputs_give_the_csv_numbers(run_algorithm, gpkg_layers):
         assert ga == gb, key
 
 
-@pytest.mark.parametrize("table,row,column", [
-    ("parallaxes", 11, "px_mm"),
-    ("taping", 3, "d_along_mm"),
-    ("benchmarks", 5, "id"),
-])
-def test_bulk_messages_are_the_features_messages(run_algorithm, plugin_package, gpkg_layers,
-                                                 tmp_path, monkeypatch, table, row, column):
-    layers = dict(gpkg_layers)
-    layers[table] = _gpkg(tmp_path, table, {(row, column): None})
-    with pytest.raises(QgsProcessingException) as fast:
-        run_algorithm("benchmarkshifts", _gpkg_parameters(layers))
-    monkeypatch.setattr(_common(plugin_package), "_ogr_columns", lambda *a: None)
-    with pytest.raises(QgsProcessingException) as slow:
-        run_algorithm("benchmarkshifts", _gpkg_parameters(layers))
-    assert str(fast.value) == str(slow.value)
-    fid = [f.id() for f in layers[table].getFeatures()][row]
-    assert str(fast.value).startswith("%s, row %d" % (table, fid)), str(fast.value)
+@pytest.mark.parametrize("table,row,column", BAD)
+def test_bulk_messages_are_the_features_messages(plugin_package, gpkg_layers, table, row,
+                                                 column):
+    # at the table level: a failing processing.run on OGR layers makes this
+    # QGIS (3.22) crash at exit, with or without the bulk path
+    common = _common(plugin_package)
+    layer = gpkg_layers["bad " + table]
+    errors = []
+    for t in (common.table_from_source(layer, table),
+              common.table_from_source(layer, table, layer=layer)):
+        with pytest.raises(plugin_package.core.errors.SurveyError) as e:
+            t.strings(column) if column == "id" else t.floats(column)
+        errors.append((str(e.value), e.value.row, e.value.column))
+    assert errors[0] == errors[1]
+    fid = [f.id() for f in layer.getFeatures()][row]
+    assert errors[0][0].startswith("%s, row %d" % (table, fid)), errors[0]
