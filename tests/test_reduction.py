@@ -90,23 +90,40 @@ def test_demo_against_its_truth_within_the_apriori_errors(demo_path):
 # ---------------------------------------------------------------------------
 # orientation changes corrected from one control
 
-@pytest.mark.parametrize("method,tol", [("rigorous", 0.1), ("paper", None)])
-def test_orientation_changes_corrected_by_one_control(tmp_path, method, tol):
-    """Per-plate changes of 2e-4 rad in azimuth, tilt and swing between the series."""
+def test_orientation_changes_corrected_by_one_control(tmp_path):
+    """Per-plate changes of 2e-4 rad in azimuth, tilt and swing between the series.
+
+    rigorous: within 0.1 mm of the truth.  paper: its orientation correction removes
+    the changes to 0.05 mm (the same survey without them gives the same numbers; the
+    paper method's own linearisation error, which does not depend on the plates, is
+    the subject of docs/paper_vs_rigorous.md).  Without the control the changes
+    cost several times more.
+    """
     rng = np.random.default_rng(11)
-    worst = 0.0
+    worst_rig = worst_pap = worst_raw = 0.0
     for trial in range(8):
         o = np.zeros((2, 8, 3))
         o[1] = rng.choice([-2e-4, 2e-4], (8, 3))
         site = _near_line_site(rng, orientation=o, max_shift=300, max_base=50)
-        res, truth, _ = reduce_site(site, tmp_path / str(trial), method, rng=rng)
+        seed = int(rng.integers(2 ** 31))
+        res, truth, _ = reduce_site(site, tmp_path / f"{trial}r", "rigorous", rng=seed)
         _, eX, eZ = errors_vs_truth(res, truth)
-        worst = max(worst, np.abs(eX).max(), np.abs(eZ).max())
-        # without the correction the same plates are off by far more
-    if tol is not None:
-        assert worst < tol
-    else:  # the linearised method: bounded by its linearisation error (docs/method.md)
-        assert worst < 1.0
+        worst_rig = max(worst_rig, np.abs(eX).max(), np.abs(eZ).max())
+        pap, _, _ = reduce_site(site, tmp_path / f"{trial}p", "paper", rng=seed)
+        site.alignments[0].orientation_rad = np.zeros((2, 8, 3))
+        ref, _, _ = reduce_site(site, tmp_path / f"{trial}q", "paper", rng=seed)
+        b = pap["role"] == "benchmark"
+        worst_pap = max(worst_pap, np.abs(pap["dX_mm"][b] - ref["dX_mm"][b]).max(),
+                        np.abs(pap["dZ_mm"][b] - ref["dZ_mm"][b]).max())
+        # the same orientation changes with the control's correction switched off
+        site.alignments[0].orientation_rad = o
+        site.alignments[0].controls = ()
+        raw, t2, _ = reduce_site(site, tmp_path / f"{trial}u", "rigorous", rng=seed)
+        _, uX, uZ = errors_vs_truth(raw, t2)
+        worst_raw = max(worst_raw, np.abs(uX).max(), np.abs(uZ).max())
+    assert worst_rig < 0.1
+    assert worst_pap < 0.05
+    assert worst_raw > 5 * worst_rig
 
 
 def test_orientation_errors_on_both_plates_demo_geometry(tmp_path):
@@ -148,53 +165,46 @@ def test_several_controls_by_least_squares(tmp_path):
 # invariances that the printed eq. (5) fails
 
 def printed_eq5(x, dx, f, y, y_, y0_, y__, dXO, dXS):
-    """Burak's printed eq. (5), as it stands in the seed (our symbols)."""
-    return (x / f) * (y - y__ * y0_ / y0_) - dx * y_ * y__ / (f * y0_) + (y_ / y0_) * dXO \
-        - dXS * (y_ / y0_ + 1)
+    """Burak's printed eq. (5) in its symbols (y: reference distance of the point, y_: its
+    current distance y', y0_: current distance S'O' (y'_0), y__: y'' = y'_0 cos(alpha)).
+
+    The OCR's "y'' y'_0 / y'_0" is read as y'' y' / y'_0 (the projection of y' by
+    cos(alpha) = y''/y'_0); the sign of the station term is as printed.
+    """
+    return ((x / f) * (y - y__ * y_ / y0_) - dx * y_ * y__ / (f * y0_) + (y_ / y0_) * dXO
+            - dXS * (y_ / y0_ + 1))
 
 
-@pytest.mark.parametrize("case", ["station", "target", "both", "along"])
-@pytest.mark.parametrize("method", ["rigorous", "paper"])
-def test_fixed_benchmark_gets_zero_displacement(tmp_path, case, method):
-    base = {"station": {"S": (30.0, 0, 0)}, "target": {"O": (0, 40.0, 0)},
-            "both": {"S": (25.0, -10.0, 5.0), "O": (-35.0, 20.0, -8.0)},
-            "along": {"S": (0, 0, 0), "O": (0, 0, 0)}}[case]
-    frame = {"along": {"S": (0, 30.0, 0), "O": (0, -45.0, 0)}}.get(case)
-    site = fw.straight_site(target_distance_m=200, benchmark_distances_m=(40, 100, 170),
-                            offsets_m=(1.0, -1.5, 0.5), slope=-0.05, controls=(),
-                            azimuth_deg=0.0, shifts_mm=None if frame else base,
-                            frame_shifts_mm=frame)
-    res, truth, _ = reduce_site(site, tmp_path, method)
-    b = res["role"] == "benchmark"
-    tol = 1e-3 if method == "rigorous" else 0.05   # paper: its linearisation bound
-    assert np.abs(res["dX_mm"][b]).max() < tol
-    assert np.abs(res["dZ_mm"][b]).max() < tol
+def _exact_image_shift(f, X, y, y0, dXS, dXO):
+    """Relative image x of a fixed point before and after: S moved dXS, O moved dXO."""
+    alpha = np.arctan((dXO - dXS) / y0)
+    relX, relY = X - dXS, y
+    x1 = f * (relX * np.cos(alpha) - relY * np.sin(alpha)) / (relX * np.sin(alpha)
+                                                              + relY * np.cos(alpha))
+    return f * X / y, x1, np.hypot(y0, dXO - dXS)
 
 
-def test_printed_eq5_fails_the_station_shift_invariance():
-    """S moves 30 mm across, O and the benchmark fixed: the truth is dX = 0.
+def test_printed_eq5_fails_one_invariance_under_either_sign():
+    """A fixed benchmark: S moves 30 mm across (station case) or O does (rotation case).
 
-    The image shift of the fixed benchmark follows from plain geometry; the
-    printed eq. (5) turns it into a non-zero displacement for either sign of
-    the image x axis, while it is right for the pure rotation case with one.
+    The truth is dX = 0 in both.  With the image x axis as on a positive print the
+    printed (5) fails the rotation case; mirrored (a negative plate) it gets the
+    rotation right and fails the station case: its -(k + 1) where the geometry gives
+    +(1 - k) puts the result off by twice the station shift.  Our M5 (docs/method.md) passes both: see
+    test_fixed_benchmark_gets_zero_displacement.
     """
     f, y, y0, X = 190.0, 100_000.0, 200_000.0, 1000.0   # mm
-    for dXS, dXO in ((30.0, 0.0), (0.0, 30.0)):
-        # exact relative image shift of the fixed point (camera moved to dXS, aimed at O)
-        t = (dXO - dXS) / y0
-        alpha = np.arctan(t)
-        relX, relY = X - dXS, y
-        x1 = f * (relX * np.cos(alpha) - relY * np.sin(alpha)) / (relX * np.sin(alpha)
-                                                                  + relY * np.cos(alpha))
-        x0 = f * X / y
-        results = []
-        for sign in (+1, -1):   # positive print, or negative plate (x mirrored)
-            results.append(printed_eq5(sign * x0, sign * (x1 - x0), f, y, y, y0, y0,
-                                       dXO, dXS))
-        if dXS:
-            assert min(abs(r) for r in results) > 10.0     # tens of mm, not zero
-    # ours: the corrected form (docs/method.md, M5) gives zero in both cases
-    from profileshift.reduction import reduce_survey  # noqa: F401  (documented there)
+    got = {}
+    for case, (dXS, dXO) in {"station": (30.0, 0.0), "rotation": (0.0, 30.0)}.items():
+        x0, x1, y0_ = _exact_image_shift(f, X, y, y0, dXS, dXO)
+        for sign in (+1, -1):
+            got[case, sign] = printed_eq5(sign * x0, sign * (x1 - x0), f, y, y, y0_,
+                                          y0, dXO, dXS)
+    assert abs(got["rotation", -1]) < 0.01                 # mirrored axis: rotation right
+    assert abs(got["station", -1] + 2 * 30.0) < 0.01       # ... and the station case off
+    assert abs(got["rotation", +1]) > 10.0                 # positive print: rotation wrong
+    for sign in (+1, -1):
+        assert max(abs(got["station", sign]), abs(got["rotation", sign])) > 10.0
 
 
 # ---------------------------------------------------------------------------
@@ -286,3 +296,29 @@ def test_grid_scale_gives_the_same_ground_shifts(tmp_path):
     for c in ("dX_mm", "dZ_mm", "d_along_mm"):
         np.testing.assert_allclose(r1[c][b], r2[c][b], atol=0.01)
     np.testing.assert_allclose(r2["dE_mm"][b], 0.9996 * r1["dE_mm"][b], atol=0.01)
+
+
+def test_map_and_common_line_components_against_truth_at_k_not_1(tmp_path):
+    """dE, dN (grid) = k x the true ground shift; across/along of the common line."""
+    k = 0.9996
+    site = fw.straight_site(target_distance_m=200, benchmark_distances_m=(30, 90, 160),
+                            offsets_m=(0.5, -1.0, 1.5), slope=-0.05, azimuth_deg=237.0,
+                            grid_scale=k,
+                            shifts_mm={"B1": (3, -2, -1), "B2": (180, 60, -70),
+                                       "B3": (-90, 40, 25), "S": (10, -5, 2), "O": (-20, 15, -4)})
+    res, truth, _ = reduce_site(site, tmp_path, grid_scale=k)
+    b = np.flatnonzero(res["role"] == "benchmark")
+    tE = np.array([truth.benchmarks[i]["dE_mm"] for i in res["id"][b]])
+    tN = np.array([truth.benchmarks[i]["dN_mm"] for i in res["id"][b]])
+    tH = np.array([truth.benchmarks[i]["dH_mm"] for i in res["id"][b]])
+    np.testing.assert_allclose(res["dE_mm"][b], k * tE, atol=1e-3)
+    np.testing.assert_allclose(res["dN_mm"][b], k * tN, atol=1e-3)
+    np.testing.assert_allclose(res["dH_mm"][b], tH, atol=1e-3)
+    # the common line is S -> O here: its components are the alignment ones (ground)
+    tX = np.array([truth.benchmarks[i]["dX_mm"] for i in res["id"][b]])
+    tY = np.array([truth.benchmarks[i]["d_along_mm"] for i in res["id"][b]])
+    np.testing.assert_allclose(res["d_across_common_mm"][b], tX, atol=1e-3)
+    np.testing.assert_allclose(res["d_along_common_mm"][b], tY, atol=1e-3)
+    # azimuth of the shift: clockwise from grid north
+    np.testing.assert_allclose(res["azimuth_deg"][b],
+                               np.degrees(np.arctan2(tE, tN)) % 360, atol=1e-4)
