@@ -608,8 +608,8 @@ class EpochResults:
         zero shifts): ``id, profile, alignment, role, E_m, N_m, H_m,
         chainage_m, epoch, date, decimal_year, source`` (``reference``,
         ``direct``, ``chained`` or ``missing``), per component C of
-        :data:`SERIES_COMPONENTS` ``C_mm`` and ``m_C_mm``, and the increment
-        against the previous epoch ``inc_C_mm``, ``m_inc_C_mm`` with
+        :data:`SERIES_COMPONENTS` ``C_mm`` and ``se_C_mm``, and the increment
+        against the previous epoch ``inc_C_mm``, ``se_inc_C_mm`` with
         ``previous_epoch``.
     velocities : dict of str -> ndarray
         One row per benchmark; see :func:`trend` and docs/epochs.md.
@@ -847,11 +847,11 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
            "decimal_year": np.tile(ty, nb), "source": source.reshape(-1)}
     for c in comps:
         ser[f"{c}_mm"] = cum[c].reshape(-1)
-        ser[f"m_{c}_mm"] = cum_m[c].reshape(-1)
+        ser[f"se_{c}_mm"] = cum_m[c].reshape(-1)
     ser["previous_epoch"] = tile([""] + ep_ids[:-1])
     for c in comps:
         ser[f"inc_{c}_mm"] = inc[c].reshape(-1)
-        ser[f"m_inc_{c}_mm"] = inc_m[c].reshape(-1)
+        ser[f"se_inc_{c}_mm"] = inc_m[c].reshape(-1)
     meta = dict(survey=es.name, source=es.source, crs=es.crs, reference=ref,
                 epochs=[dict(id=e, date=d, decimal_year=float(y)) for (e, d), y in
                         zip(es.epochs, ty)],

@@ -41,9 +41,9 @@ EPOCH_GEOMETRY_TYPES = {"series": "Point", "series_vectors": "LineString",
 GPKG_NAME = "epochs.gpkg"
 
 _VECTOR_KEEP = ("id", "profile", "alignment", "role", "epoch", "date", "next_date",
-                "decimal_year", "source", "dE_mm", "m_dE_mm", "dN_mm", "m_dN_mm", "dH_mm",
-                "m_dH_mm", "d_across_common_mm", "m_d_across_common_mm",
-                "d_along_common_mm", "m_d_along_common_mm", "d_horizontal_mm",
+                "decimal_year", "source", "dE_mm", "se_dE_mm", "dN_mm", "se_dN_mm", "dH_mm",
+                "se_dH_mm", "d_across_common_mm", "se_d_across_common_mm",
+                "d_along_common_mm", "se_d_along_common_mm", "d_horizontal_mm",
                 "azimuth_deg")
 
 

@@ -57,7 +57,7 @@ def history_figure(res, profile, path, dpi=150):
         for j, bid in enumerate(keep):
             m = sel_p & (s["id"] == bid)
             y = s[f"{comp}_mm"][m]
-            e = s[f"m_{comp}_mm"][m]
+            e = s[f"se_{comp}_mm"][m]
             ok = np.isfinite(y)
             if not ok.any():
                 continue

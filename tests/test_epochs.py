@@ -161,7 +161,7 @@ def test_exact_five_epochs_noise_free(tmp_path):
     for b in ("B2", "B3"):
         m = s["id"] == b
         t = s["decimal_year"][m]
-        fit = trend(t[1:], s["dX_mm"][m][None, 1:], s["m_dX_mm"][m][None, 1:], t_ref=t[0])
+        fit = trend(t[1:], s["dX_mm"][m][None, 1:], s["se_dX_mm"][m][None, 1:], t_ref=t[0])
         assert fit["a"][0] == pytest.approx(A_TRUE[b][0], abs=5e-3)
         assert fit["v0"][0] == pytest.approx(V_TRUE[b][0], abs=5e-3)
         assert fit["n"][0] == T
@@ -183,7 +183,7 @@ def test_five_epochs_velocity_and_acceleration_within_errors(noisy):
         m = s["id"] == b
         t = s["decimal_year"][m]
         for k, comp in ((0, "dX"), (2, "dZ")):
-            fit = trend(t[1:], s[f"{comp}_mm"][m][None, 1:], s[f"m_{comp}_mm"][m][None, 1:],
+            fit = trend(t[1:], s[f"{comp}_mm"][m][None, 1:], s[f"se_{comp}_mm"][m][None, 1:],
                         t_ref=t[0])
             a, ma = fit["a"][0], fit["m_a"][0]
             v0 = fit["v0"][0]
@@ -191,8 +191,8 @@ def test_five_epochs_velocity_and_acceleration_within_errors(noisy):
             assert abs(a - A_TRUE[b][k]) < 2.5 * ma, (b, comp, a, ma)
             # mean velocity of the straight line against the true mean slope of the parabola
             tau = t - t[0]
-            w = 1.0 / np.r_[np.median(s[f"m_{comp}_mm"][m][1:]) / math.sqrt(2),
-                            s[f"m_{comp}_mm"][m][1:] / math.sqrt(2)]
+            w = 1.0 / np.r_[np.median(s[f"se_{comp}_mm"][m][1:]) / math.sqrt(2),
+                            s[f"se_{comp}_mm"][m][1:] / math.sqrt(2)]
             truth_line = np.polyfit(tau, V_TRUE[b][k] * tau + 0.5 * A_TRUE[b][k] * tau ** 2,
                                     1, w=w)[0]
             assert abs(fit["v"][0] - truth_line) < 2.5 * fit["m_v"][0]
@@ -208,7 +208,7 @@ def test_previous_pairs_increments_and_chaining(noisy):
         m = s["id"] == b
         diff = np.diff(s["dX_mm"][m])[1:]
         inc = s["inc_dX_mm"][m][2:]
-        mi = s["m_inc_dX_mm"][m][2:]
+        mi = s["se_inc_dX_mm"][m][2:]
         assert np.all(np.abs(inc - diff) < 4 * mi)
         assert list(s["previous_epoch"][m]) == ["", "E0", "E1", "E2", "E3"]
         assert list(s["source"][m]) == ["reference"] + ["direct"] * 4
@@ -297,7 +297,7 @@ def test_cli_epochs_demo(tmp_path, capsys):
     for n in ("series.csv", "velocities.csv", "history_P1.png"):
         assert (out / n).stat().st_size > 500
     h, rows = read_rows(out / "series.csv")
-    assert {"id", "epoch", "date", "dE_mm", "m_dE_mm", "d_across_common_mm",
+    assert {"id", "epoch", "date", "dE_mm", "se_dE_mm", "d_across_common_mm",
             "inc_dX_mm"} <= set(h)
     assert len(rows) == 12 * 4
     assert main(["epochs", "--demo", "-o", str(out)]) == 2          # exists, no --overwrite
@@ -311,7 +311,7 @@ def test_cli_epochs_demo(tmp_path, capsys):
         if r[ix["role"]] == "benchmark" and (r[ix["id"]], r[ix["epoch"]]) in truth:
             t = truth[(r[ix["id"]], r[ix["epoch"]])]
             for c, k in (("dX_mm", 5), ("dZ_mm", 7)):
-                assert abs(float(r[ix[c]]) - float(t[k])) < 3.5 * float(r[ix["m_" + c]])
+                assert abs(float(r[ix[c]]) - float(t[k])) < 3.5 * float(r[ix["se_" + c]])
             n += 1
     assert n == 7 * 3          # R3..R6, R9..R11 (R2, R8 are controls)
 

@@ -73,8 +73,8 @@ def test_series_one_feature_per_benchmark_and_epoch(epochs_out):
         r = by[(f.id, f.epoch)]
         assert f.geometry.x == pytest.approx(float(r["E_m"]), abs=1e-6)
         assert f.geometry.y == pytest.approx(float(r["N_m"]), abs=1e-6)
-        for c in ("dE_mm", "m_dE_mm", "dN_mm", "m_dN_mm", "dH_mm", "m_dH_mm",
-                  "d_along_common_mm", "m_d_along_common_mm"):
+        for c in ("dE_mm", "se_dE_mm", "dN_mm", "se_dN_mm", "dH_mm", "se_dH_mm",
+                  "d_along_common_mm", "se_d_along_common_mm"):
             if r[c] == "":
                 assert np.isnan(f[c])
             else:
