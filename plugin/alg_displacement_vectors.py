@@ -205,8 +205,14 @@ size, mm), major_azimuth_deg.</p>
                 az = np.full(len(feats), self.parameterAsDouble(parameters, self.AZIMUTH, context))
             k = self.parameterAsDouble(parameters, self.GRID_SCALE, context)
             if not k > 0:
-                c = gridscale.site_centre(E, N)
-                k = float(qgis_factors(crs, c[0], c[1], None, context)["scale"][0])
+                # the CLI's combined factor (scale x R/(R+H)) where heights are given
+                H = table.floats("H_m", allow_empty=True) if table.has("H_m") else None
+                c = gridscale.site_centre(E, N, H)
+                fac = qgis_factors(crs, c[0], c[1], c[2] if H is not None else None, context)
+                k = float(fac["combined"][0])
+                if H is None:
+                    feedback.pushInfo("No H_m field: the grid factor is the projection's "
+                                      "point scale alone (no height reduction).")
             dE, dN, _ = frames.shift_alignment2map(dX, dY, np.zeros(len(feats)), az, k)
         cov = None
         if all(f[k] and table.has(f[k]) for k in (self.FIELD_COV_EE, self.FIELD_COV_EN,

@@ -400,3 +400,45 @@ def test_outputs_load_with_the_styles(run_algorithm):
     ranges = out["VECTORS"].renderer().ranges()
     top = max(f["d_horizontal_mm"] for f in out["VECTORS"].getFeatures())
     assert ranges[-1].upperValue() >= top
+
+
+def test_displacement_vectors_automatic_grid_factor(run_algorithm):
+    """Across/along to dE, dN with the factor from QGIS: combined (scale x R/(R+H)).
+
+    With heights (H_m) the result matches benchmarkshifts with its automatic
+    per-alignment factor (itself checked against pyproj); the residual is the
+    factor taken at the site centre instead of per alignment (< 0.003 mm here).
+    Without heights only the point scale is used: the shifts then differ by the
+    height factor, H/R relative (600 m: about 1e-4).
+    """
+    out = run_algorithm("benchmarkshifts", shift_parameters(GRID_SCALE=0.0))
+    az = {f["id"]: f["azimuth_deg"] for f in out["ALIGNMENTS"].getFeatures()}
+    rows, pts, ref = [], [], {}
+    for feat in out["OUTPUT"].getFeatures():
+        if feat["role"] != "benchmark":
+            continue
+        pts.append(feat.geometry().asPoint())
+        rows.append([feat["id"], feat["dX_mm"], feat["d_along_mm"], az[feat["alignment"]],
+                     feat["H_m"]])
+        ref[feat["id"]] = (feat["dE_mm"], feat["dN_mm"])
+    D = QVariant.Double
+    got = {}
+    for with_h in (True, False):
+        header = ["id", "dX_mm", "d_along_mm", "az"] + (["H_m"] if with_h else [])
+        layer = memory_table("ac", header, [r[:len(header)] for r in rows], "Point",
+                             "EPSG:32635", {"dX_mm": D, "d_along_mm": D, "az": D, "H_m": D})
+        layer.startEditing()
+        for feat, p in zip(layer.getFeatures(), pts):
+            layer.changeGeometry(feat.id(), QgsGeometry.fromPointXY(p))
+        layer.commitChanges()
+        o = run_algorithm("displacementvectors", {"INPUT": layer, "MODE": 1,
+                                                  "FIELD_AZIMUTH": "az", "EXAGGERATION": 100.0,
+                                                  "VECTORS": "TEMPORARY_OUTPUT"})
+        got[with_h] = {f["id"]: (f["dE_mm"], f["dN_mm"]) for f in o["VECTORS"].getFeatures()}
+    H = np.mean([r[4] for r in rows])
+    for bid, (e, n) in ref.items():
+        assert abs(got[True][bid][0] - e) < 3e-3 and abs(got[True][bid][1] - n) < 3e-3
+        h = math.hypot(*ref[bid])
+        dh = math.hypot(got[False][bid][0] - got[True][bid][0],
+                        got[False][bid][1] - got[True][bid][1])
+        assert abs(dh / h - H / 6371000.0) < 0.2 * H / 6371000.0
