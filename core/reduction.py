@@ -297,6 +297,7 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     alpha = np.arctan2(O1[:, 0] - C1[:, 0], O1[:, 1] - C1[:, 1])      # [A]
 
     ctl = np.flatnonzero(role == ROLE_CONTROL)
+    warnings += _taped_controls_check(survey, geo, ctl)
     ok_pt = pm["valid"] & plate_ok[ga]
     if method == "rigorous":
         kappa, omega, corrected = _orientation_rigorous(
@@ -390,6 +391,29 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
         plates=plate_detail, warnings=warnings)
     tick(1.0)
     return res
+
+
+def _taped_controls_check(survey, geo, ctl):
+    """Warn where a control's taped along shift contradicts its geodetic one (> 3 sigma).
+
+    The reduction uses the geodetic shift of a control; a taping row for it is
+    only a check.
+    """
+    tap = survey.taping
+    row = np.full(len(survey.benchmarks), -1)
+    row[tap.b] = np.arange(len(tap.b))
+    out = []
+    for g in ctl:
+        t = row[survey.ap_benchmark[g]]
+        if t < 0:
+            continue
+        m_t = tap.m_along[t] if np.isfinite(tap.m_along[t]) else abs(geo.Y[g]) / 1e4
+        diff = tap.d_along[t] - geo.shift[g, 1]
+        if abs(diff) > 3 * np.hypot(m_t, geo.shift_m[g, 1]):
+            out.append(f"control '{survey.benchmarks.id[survey.ap_benchmark[g]]}': taped along "
+                       f"shift {tap.d_along[t]:.2f} mm differs from its geodetic one "
+                       f"{geo.shift[g, 1]:.2f} mm by more than 3 sigma (the geodetic one is used)")
+    return out
 
 
 def usable_plates(survey, pm, tg):

@@ -208,3 +208,15 @@ def test_missing_backward_pass_falls_back_on_plate_scatter(survey, capsys):
     r5 = next(r for r in res if r["id"] == "R5")
     assert float(r5["mp_dX_mm"]) >= float(r5["m_dX_mm"]) > 0
     assert r5["T_3d"] != "" and r5["moving"] == "True"        # a 270 mm shift is moving
+
+
+def test_taped_control_contradicting_geodesy_is_reported(survey, capsys):
+    t = rows(survey / "taping.csv")
+    for r in t[1:]:
+        if r[0] == "R2":
+            r[1] = "25.0"                       # geodesy says about -1.9 mm
+    write(survey / "taping.csv", t)
+    assert main(["run", str(survey / "survey.toml"), "-o", str(survey.parent / "o"),
+                 "--format", "csv", "--no-pictures"]) == 0
+    out = capsys.readouterr()
+    assert "control 'R2': taped along shift 25.00 mm differs" in out.out + out.err
