@@ -623,6 +623,27 @@ class EpochResults:
         self.pairs = pairs
         self.meta = meta
 
+    def pairs_csv_text(self, decimals=4):
+        """Every pair's full results (the FORMAT.md columns), one block per pair.
+
+        Columns ``reference_epoch, current_epoch, kind`` then the results
+        columns of :class:`.results.Results`, rows of all pairs stacked.
+        """
+        out, header = [], None
+        for pair, res in self.pairs:
+            lines = res.to_csv_text(decimals).splitlines()
+            if header is None:
+                header = lines[0]
+                out.append("reference_epoch,current_epoch,kind," + header)
+            elif lines[0] != header:     # same survey, same columns; align by name if not
+                names = lines[0].split(",")
+                want = header.split(",")
+                rows = [dict(zip(names, r.split(","))) for r in lines[1:]]
+                lines = [lines[0]] + [",".join(r.get(n, "") for n in want) for r in rows]
+            prefix = f"{pair.reference},{pair.current},{pair.kind},"
+            out.extend(prefix + r for r in lines[1:])
+        return "\n".join(out) + "\n"
+
     def series_csv_text(self, decimals=3):
         return _csv_text(self.series, decimals)
 

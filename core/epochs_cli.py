@@ -28,6 +28,7 @@ def add_command(sub):
         description="Reduce every epoch of a survey (format profileshift/2; a profileshift/1 "
                     "file is a two-epoch series) against the reference epoch and the "
                     "previous one, and write OUTDIR/series.csv, OUTDIR/velocities.csv, "
+                    "OUTDIR/pairs.csv (every pair's full results), "
                     "OUTDIR/epochs.gpkg (time-aware QGIS layers series, series_vectors, "
                     "velocities) and OUTDIR/history_<profile>.png.")
     e.add_argument("survey", metavar="SURVEY.toml", nargs="?",
@@ -102,14 +103,15 @@ def run_epochs(args):
 
 def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
                         scale=None):
-    """Write series.csv, velocities.csv, epochs.gpkg and history_<profile>.png of ``res``
+    """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png of ``res``
     into ``out``, all or nothing (:class:`.atomic.AtomicBatch`); return the paths."""
     from .atomic import AtomicBatch, prepare_outdir
     from .outputs import _TermAsInterrupt
     profiles = [p["id"] for p in res.meta["profiles"]]
     pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
-    names = ["series.csv", "velocities.csv"] + ([GPKG_NAME] if layers else []) + pics
+    names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
+             + pics)
     prepare_outdir(out, names, overwrite, inputs)
     tables = None
     if layers:
@@ -124,6 +126,7 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
         with AtomicBatch(out) as batch:
             batch.write("series.csv", res.series_csv_text())
             batch.write("velocities.csv", res.velocities_csv_text())
+            batch.write("pairs.csv", res.pairs_csv_text())
             if layers:
                 batch.write(GPKG_NAME, lambda p: write_epochs_gpkg(p, res, tables))
             if pics:

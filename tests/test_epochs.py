@@ -452,3 +452,22 @@ def test_hornbergl_epochs_velocities():
     # increments against the previous epoch = differences of the positions
     m = (s["id"] == "P1") & (s["epoch"] == "2010")
     assert s["inc_dN_mm"][m][0] == pytest.approx((5259334.052 - 5259334.045) * 1000, abs=1e-6)
+
+
+def test_pairs_csv_carries_the_format_columns_per_pair(tmp_path):
+    """FORMAT.md: every output carries the result columns per benchmark and epoch pair."""
+    import csv as _csv
+    from profileshift.cli import main
+    assert main(["epochs", "--demo", "-o", str(tmp_path), "-q", "--no-pictures",
+                 "--no-layers"]) == 0
+    rows = list(_csv.DictReader(open(tmp_path / "pairs.csv")))
+    required = ["id", "profile", "alignment", "dX_mm", "d_along_mm", "dZ_mm", "m_dX_mm",
+                "m_dZ_mm", "mp_dX_mm", "mp_dZ_mm", "d_across_common_mm", "d_along_common_mm",
+                "dE_mm", "dN_mm", "dH_mm", "d_horizontal_mm", "azimuth_deg", "n_plates",
+                "n_rejected", "role"]
+    assert set(required) <= set(rows[0])
+    pairs = {(r["reference_epoch"], r["current_epoch"], r["kind"]) for r in rows}
+    assert ("S1", "S4", "direct") in pairs and ("S3", "S4", "previous") in pairs
+    per_pair = {p: sum(1 for r in rows if (r["reference_epoch"], r["current_epoch"],
+                                             r["kind"]) == p) for p in pairs}
+    assert set(per_pair.values()) == {12}          # every benchmark in every pair

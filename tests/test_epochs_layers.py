@@ -32,7 +32,8 @@ def epochs_out(tmp_path_factory):
 
 def test_outputs_and_layers(epochs_out):
     names = sorted(p.name for p in epochs_out.iterdir())
-    assert names == ["epochs.gpkg", "history_P1.png", "series.csv", "velocities.csv"]
+    assert names == ["epochs.gpkg", "history_P1.png", "pairs.csv", "series.csv",
+                     "velocities.csv"]
     layers = {n for n, _ in pyogrio.list_layers(epochs_out / "epochs.gpkg")}
     assert set(EPOCH_LAYER_NAMES) <= layers
     for n, geom in (("series", "Point"), ("series_vectors", "LineString"),
@@ -171,7 +172,7 @@ def test_lineage_and_scale(tmp_path):
     out = tmp_path / "o"
     assert main(["epochs", "--demo", "-o", str(out), "-q", "--scale", "20",
                  "--no-pictures"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["epochs.gpkg", "series.csv",
+    assert sorted(p.name for p in out.iterdir()) == ["epochs.gpkg", "pairs.csv", "series.csv",
                                                       "velocities.csv"]
     v = pyogrio.read_dataframe(out / "epochs.gpkg", layer="series_vectors")
     assert (v.exaggeration == 20).all()
@@ -206,9 +207,9 @@ def test_demo_runs_the_epochs_too(tmp_path):
     out = tmp_path / "d"
     assert main(["demo", "-o", str(out), "-q"]) == 0
     assert sorted(p.name for p in (out / "epochs").iterdir()) == [
-        "epochs.gpkg", "history_P1.png", "series.csv", "velocities.csv"]
+        "epochs.gpkg", "history_P1.png", "pairs.csv", "series.csv", "velocities.csv"]
     assert pyogrio.read_info(out / "epochs" / "epochs.gpkg", layer="series")["features"] == 48
     out2 = tmp_path / "c"
     assert main(["demo", "-o", str(out2), "-q", "--format", "csv", "--no-pictures"]) == 0
-    assert sorted(p.name for p in (out2 / "epochs").iterdir()) == ["series.csv",
+    assert sorted(p.name for p in (out2 / "epochs").iterdir()) == ["pairs.csv", "series.csv",
                                                                    "velocities.csv"]
