@@ -685,10 +685,15 @@ def _components(res):
     rE, rN = np.cos(a), -np.sin(a)        # across the common line (right)
     aE, aN = np.sin(a), np.cos(a)         # along it
     cEE, cEN, cNN = c["cov_EE_mm2"], c["cov_EN_mm2"], c["cov_NN_mm2"]
+    # the common-line components are ground: grid covariances / k^2 (k of the profile)
+    kp = {p["id"]: p["grid_length_m"] / p["length_m"] for p in res.meta["profiles"]}
+    k = np.array([kp.get(p, 1.0) for p in c["profile"]], dtype=float)
     sig = {
         "cov_EE": np.sqrt(cEE), "cov_NN": np.sqrt(cNN),
-        "common_across": np.sqrt(np.maximum(rE * rE * cEE + 2 * rE * rN * cEN + rN * rN * cNN, 0)),
-        "common_along": np.sqrt(np.maximum(aE * aE * cEE + 2 * aE * aN * cEN + aN * aN * cNN, 0)),
+        "common_across": np.sqrt(np.maximum(rE * rE * cEE + 2 * rE * rN * cEN + rN * rN * cNN,
+                                            0)) / k,
+        "common_along": np.sqrt(np.maximum(aE * aE * cEE + 2 * aE * aN * cEN + aN * aN * cNN,
+                                           0)) / k,
     }
     out = {}
     for comp, (col, how) in SERIES_COMPONENTS.items():
