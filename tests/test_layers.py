@@ -179,8 +179,8 @@ def test_labels_show_id_and_shift():
 
 
 def test_class_breaks():
-    assert styles.class_breaks([0.0, 270.0]) == [0, 100, 200, 300, 400, 500] or \
-        styles.class_breaks([0.0, 270.0])[-1] >= 270
-    b = styles.class_breaks([1.0, 9.0, 42.0])
-    assert b[0] == 0 and b[-1] >= 42 and len(b) == 6
+    # step = the 1-2-5 number at or above max/5: 270/5 = 54 -> 100, 42/5 = 8.4 -> 10
+    assert styles.class_breaks([0.0, 270.0]) == [0, 100, 200, 300, 400, 500]
+    assert styles.class_breaks([1.0, 9.0, 42.0]) == [0, 10, 20, 30, 40, 50]
+    assert styles.class_breaks([0.0, 3.1]) == [0, 1, 2, 3, 4, 5]
     assert styles.class_breaks([]) == [0, 1, 2, 3, 4, 5]
