@@ -168,8 +168,36 @@ def quadratic_form(d, Q, pinv=False):
     shape = np.broadcast_shapes(d.shape, Q.shape[:-1])
     dd = np.broadcast_to(d, shape)
     QQ = np.broadcast_to(Q, shape + (Q.shape[-1],))
+    if QQ.shape[-1] <= 3:
+        return _quadratic_form_ldl(dd, QQ)
     x = np.linalg.solve(QQ, dd[..., None])[..., 0]
     return np.einsum("...i,...i->...", dd, x)
+
+
+def _quadratic_form_ldl(d, Q):
+    """d' Q^-1 d for p <= 3 by an explicit LDL' factorisation (stable for SPD Q).
+
+    Elementwise over the stack, many times faster than batched ``solve``; a
+    non-positive pivot gives inf or NaN where ``solve`` would give nonsense.
+    """
+    p = Q.shape[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        D0 = Q[..., 0, 0]
+        y0 = d[..., 0]
+        T = y0 * y0 / D0
+        if p == 1:
+            return T
+        L10 = Q[..., 1, 0] / D0
+        D1 = Q[..., 1, 1] - L10 * Q[..., 1, 0]
+        y1 = d[..., 1] - L10 * y0
+        T = T + y1 * y1 / D1
+        if p == 2:
+            return T
+        L20 = Q[..., 2, 0] / D0
+        L21 = (Q[..., 2, 1] - L20 * Q[..., 1, 0]) / D1
+        D2 = Q[..., 2, 2] - L20 * Q[..., 2, 0] - L21 * L21 * D1
+        y2 = d[..., 2] - L20 * y0 - L21 * y1
+        return T + y2 * y2 / D2
 
 
 def _critical(p, alpha, dof):

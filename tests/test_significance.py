@@ -188,3 +188,14 @@ def test_largest_eigenvalue_closed_form_against_eigvalsh():
     Q2 = Q[:, :2, :2]
     np.testing.assert_allclose(largest_eigenvalue(Q2), np.linalg.eigvalsh(Q2)[:, -1],
                                rtol=1e-12)
+
+
+def test_quadratic_form_closed_form_against_solve():
+    from profileshift.significance import quadratic_form
+    rng = np.random.default_rng(3)
+    for p in (1, 2, 3):
+        A = rng.normal(size=(5000, p, p))
+        Q = A @ np.swapaxes(A, 1, 2) + 1e-3 * np.eye(p)
+        d = rng.normal(size=(5000, p))
+        ref = np.einsum("ni,ni->n", d, np.linalg.solve(Q, d[..., None])[..., 0])
+        np.testing.assert_allclose(quadratic_form(d, Q), ref, rtol=1e-8)
