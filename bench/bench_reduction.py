@@ -286,9 +286,10 @@ def main(argv=None):
     rows = s.ap_benchmark[b]
     err_f = max(np.abs(res["dX_mm"][rows] - fX).max(), np.abs(res["dZ_mm"][rows] - fZ).max())
     # interleaved, best of 5 each: both see the same machine load
-    t_vec, t_fused = np.inf, np.inf
+    t_vec, t_full, t_fused = np.inf, np.inf, np.inf
     for _ in range(5):
-        t_vec = min(t_vec, _time(lambda: reduce_survey(s)))
+        t_vec = min(t_vec, _time(lambda: reduce_survey(s, significance=False)))
+        t_full = min(t_full, _time(lambda: reduce_survey(s)))
         t_fused = min(t_fused, _time(lambda: fused(*args_f)))
 
     sub = list(range(args.python_alignments))
@@ -310,13 +311,16 @@ def main(argv=None):
                    check=True, stdout=subprocess.DEVNULL)
     t_help = time.perf_counter() - t2
 
-    print(f"vectorised reduce_survey          {t_vec:8.3f} s")
+    print(f"vectorised reduce_survey          {t_vec:8.3f} s   (the reduction of issue 2: "
+          "a-priori errors and all frames included)")
+    print(f"  ... with the significance tests {t_full:8.3f} s   (issue 5's columns on top)")
     print(f"fused numpy ray formulas          {t_fused:8.3f} s")
     print(f"pure Python, per record           {t_py:8.3f} s  (measured on {n_sub:,} records: "
           f"{t_py_sub:.2f} s, scaled linearly)")
     print(f"pure Python vs vectorised agree to {err:.2e} mm, fused vs vectorised to "
           f"{err_f:.2e} mm")
-    print(f"ratio pure-Python / vectorised    {t_py / t_vec:8.1f} x   (goal >= 30)")
+    print(f"ratio pure-Python / vectorised    {t_py / t_vec:8.1f} x   (goal >= 30; the "
+          "pure-Python one omits the a-priori errors and frames, so this understates it)")
     print(f"ratio vectorised / fused numpy    {t_vec / t_fused:8.2f} x   (goal <= 3)")
     print(f"profileshift --help               {t_help:8.3f} s   (goal < 0.5)")
 

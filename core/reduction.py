@@ -16,6 +16,8 @@ Distances inside are millimetres so that image and object quantities mix
 without factors.
 """
 
+import functools
+
 import numpy as np
 
 from . import frames
@@ -57,10 +59,15 @@ def pass_means(survey):
         pxf, pxb = sx2[:, 0] / cf, sx2[:, 1] / cb
         pzf, pzb = sz2[:, 0] / cf, sz2[:, 1] / cb
         both = (cf > 0) & (cb > 0)
-        px = np.where(both, 0.5 * (pxf + pxb), np.where(cf > 0, pxf, pxb))
-        pz = np.where(both, 0.5 * (pzf + pzb), np.where(cf > 0, pzf, pzb))
-        dpx = np.where(both, pxf - pxb, np.nan)
-        dpz = np.where(both, pzf - pzb, np.nan)
+        present = (cf + cb) > 0
+        if np.array_equal(both, present):      # the usual record: every point in both passes
+            px, pz = 0.5 * (pxf + pxb), 0.5 * (pzf + pzb)
+            dpx, dpz = pxf - pxb, pzf - pzb
+        else:
+            px = np.where(both, 0.5 * (pxf + pxb), np.where(cf > 0, pxf, pxb))
+            pz = np.where(both, 0.5 * (pzf + pzb), np.where(cf > 0, pzf, pzb))
+            dpx = np.where(both, pxf - pxb, np.nan)
+            dpz = np.where(both, pzf - pzb, np.nan)
         coords = {}
         key = key2 >> 1
         for name, v in (("x", po.x), ("z", po.z)):
@@ -70,7 +77,6 @@ def pass_means(survey):
             else:
                 coords[name] = (np.bincount(key[ok], v[ok], n)
                                 / np.bincount(key[ok], minlength=n))
-    present = (cf + cb) > 0
     tol = survey.pass_tolerance_mm
     rejected = both & ((np.abs(dpx) > tol) | (np.abs(dpz) > tol))
     valid = present & ~rejected
@@ -219,16 +225,19 @@ def cut_ray(xr, zr, f, C, R, Yplane):
 # ---------------------------------------------------------------------------
 # 4. the reduction
 
-def reduce_survey(survey, method=None, grid_scale=1.0, progress=None, alpha=0.05):
+def reduce_survey(survey, method=None, grid_scale=1.0, progress=None, alpha=0.05,
+                  significance=True):
     """Reduce a survey to benchmark displacements, with their significance.
 
-    Every method's results get the significance columns of
-    :func:`.shift_significance.add_significance` (test of each shift against
-    its covariance at level ``alpha``, minimal detectable displacement, error
-    ellipse); see :func:`_reduce` for the parameters.
+    With ``significance`` (the default) every method's results get the
+    columns of :func:`.shift_significance.add_significance` (test of each
+    shift against its covariance at level ``alpha``, minimal detectable
+    displacement, 95 % ellipse); see :func:`_reduce` for the other parameters.
     """
-    from .shift_significance import add_significance
     res = _reduce(survey, method, grid_scale, progress)
+    if not significance:
+        return res
+    from .shift_significance import add_significance
     return add_significance(res, alpha=alpha)
 
 
@@ -344,7 +353,6 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     tick(0.8)
 
     # plate combination: mean, Bessel, Student t at 0.683
-    from .stats import t_halfwidth
     with np.errstate(invalid="ignore", divide="ignore"):
         vX = np.where(use, dX_k, 0.0)
         vZ = np.where(use, dZ_k, 0.0)
@@ -361,7 +369,7 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     m_dZ = sZ / np.sqrt(n_used)
     # the Student factor depends on n only: invert t once per distinct plate count
     n_distinct, n_inv = np.unique(np.maximum(n_used, 2), return_inverse=True)
-    t_fac = t_halfwidth(np.ones(n_distinct.shape), n_distinct)[n_inv]
+    t_fac = np.array([_student_factor(int(n)) for n in n_distinct])[n_inv]
     ci_dX = np.where(n_used > 1, t_fac * np.nan_to_num(sX), np.nan)
     ci_dZ = np.where(n_used > 1, t_fac * np.nan_to_num(sZ), np.nan)
 
@@ -414,6 +422,13 @@ def _taped_controls_check(survey, geo, ctl):
                        f"shift {tap.d_along[t]:.2f} mm differs from its geodetic one "
                        f"{geo.shift[g, 1]:.2f} mm by more than 3 sigma (the geodetic one is used)")
     return out
+
+
+@functools.lru_cache(maxsize=128)
+def _student_factor(n, prob=0.683):
+    """t_{(1+prob)/2, n-1} / sqrt(n): the 0.683 half-width of a plate mean per unit s."""
+    from .stats import t_halfwidth
+    return float(t_halfwidth(1.0, n, prob))
 
 
 def usable_plates(survey, pm, tg):

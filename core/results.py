@@ -112,7 +112,7 @@ class Results:
         # frame of each benchmark row: photographed -> its alignment; else first where
         # it is station or target
         frame_a = np.full(nb, -1)
-        rolename = np.array(["geodetic"] * nb, dtype=object)
+        rolename = np.full(nb, "geodetic", dtype=object)
         bi = survey.benchmark_index()
         for j, a in reversed(list(enumerate(survey.alignments))):
             frame_a[bi[a.target]] = j
@@ -168,7 +168,8 @@ class Results:
         out["m_dH_mm"][b] = mp_dZ
         out["n_plates"][b] = n_plates
         out["n_rejected"][b] = n_rejected
-        out["orientation"][b] = np.where(corrected[a_b], "corrected", "uncorrected")
+        out["orientation"][b] = np.array(["uncorrected", "corrected"], dtype=object)[
+            corrected[a_b].astype(np.intp)]
         dE, dN, dH = frames.shift_alignment2map(dX, along, dZ, geo.azimuth[a_b],
                                                 geo.grid_scale[a_b])
         out["dE_mm"][b], out["dN_mm"][b], out["dH_mm"][b] = dE, dN, dH
@@ -206,7 +207,7 @@ def _empty(n):
     out = {}
     for c in RESULT_COLUMNS:
         if c in STR_COLUMNS:
-            out[c] = np.array([""] * n, dtype=object)
+            out[c] = np.full(n, "", dtype=object)
         elif c in INT_COLUMNS:
             out[c] = np.zeros(n, dtype=np.int64)
         else:
