@@ -18,44 +18,9 @@ from profileshift.stereo import (
     stereopair_accuracy,
 )
 
-# -- forward model ----------------------------------------------------------------
+# -- forward model: tests/stereo_forward.py (shared with test_stereo.py) -----------
 
-
-def Rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def Rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def Rroll(k):
-    c, s = np.cos(k), np.sin(k)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
-class Camera:
-    """Camera at C, nominal heading (counter-clockwise from the base normal),
-    yaw to the left, tilt down, roll of the frame."""
-
-    def __init__(self, C, f, heading=0.0, yaw=0.0, tilt=0.0, roll=0.0):
-        self.C, self.f, self.heading, self.roll = np.asarray(C, float), f, heading, roll
-        self.R = Rz(heading + yaw) @ Rx(-tilt) @ Rroll(roll)
-
-    def _image(self, d):
-        r = np.atleast_2d(d) @ self.R
-        return self.f * r[:, 0] / r[:, 1], self.f * r[:, 2] / r[:, 1]
-
-    def project(self, P):
-        return self._image(np.atleast_2d(P) - self.C)
-
-    def corrections(self):
-        """Fx, Fz: the levelled image of the nominal axis direction."""
-        (x,), (z,) = self._image(Rz(self.heading) @ np.array([0.0, 1.0, 0.0]))
-        c, s = np.cos(self.roll), np.sin(self.roll)
-        return float(x * c - z * s), float(x * s + z * c)
+from stereo_forward import Camera  # noqa: E402
 
 
 def points(rng, n, B):
