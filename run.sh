@@ -152,7 +152,7 @@ cmd_demo() {
         die "the core has no CLI yet (profileshift.cli is not written)"
     fi
     mkdir -p out
-    "$VENV/bin/profileshift" demo -o out/demo "$@"
+    "$VENV/bin/profileshift" demo -o out/demo --overwrite "$@"   # the demo's own folder: rerunnable
 }
 
 cmd_zip() {
