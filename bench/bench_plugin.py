@@ -171,6 +171,11 @@ def main(argv=None):
             t0 = time.perf_counter()
         processing.run("profileshift:benchmarkshifts", params)
         t_shifts = time.perf_counter() - t0
+        # the same number of features as native: the benchmarks layer alone (no vectors)
+        t0 = time.perf_counter()
+        processing.run("profileshift:benchmarkshifts", dict(
+            params, OUTPUT=str(tmp / "only_benchmarks.gpkg"), VECTORS=None))
+        t_one = time.perf_counter() - t0
         n_out = QgsVectorLayer(str(tmp / "out_vectors.gpkg"), "v", "ogr").featureCount()
         t0 = time.perf_counter()
         processing.run("native:geometrybyexpression", {
@@ -183,7 +188,12 @@ def main(argv=None):
             t_shifts, data["n"], n_out, ", + ellipses, alignments, profiles" if args.all_layers
             else ""))
         print("native:geometrybyexpression   %7.2f s  (%d lines)" % (t_native, n_native))
-        print("ratio %.2f (goal <= 1.5)" % (t_shifts / t_native))
+        print("profileshift:benchmarkshifts  %7.2f s  (%d benchmark points only, %d fields)" % (
+            t_one, data["n"], QgsVectorLayer(str(tmp / "only_benchmarks.gpkg"), "b",
+                                             "ogr").fields().count()))
+        print("ratio %.2f (goal <= 1.5), all outputs" % (t_shifts / t_native))
+        print("ratio %.2f, the same number of features as native (benchmarks layer only)"
+              % (t_one / t_native))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         plugin.unload()
