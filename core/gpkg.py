@@ -101,6 +101,10 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     idx = np.flatnonzero(ok)
     keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
             "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
+    # the significance verdict (to select moving benchmarks) and the survey's own
+    # extra columns (FORMAT.md: carried to the outputs)
+    keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
+    keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
     if "vectors" in layers or "ellipses" in layers:
         lines = L.vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
     if "vectors" in layers:

@@ -435,3 +435,29 @@ def test_killed_run_leaves_old_output(tmp_path, capsys, sig):
     # the next run cleans a staging folder left by a killed process and succeeds
     assert run_cli(["demo", "-o", out, "--overwrite", "-q"], capsys)[0] == 0
     assert hidden(out) == []
+
+
+def test_extra_benchmark_columns_are_carried_to_every_output(tmp_path):
+    """FORMAT.md: columns beyond the format's are allowed and carried to the outputs."""
+    import csv as _csv
+    import shutil as _sh
+    import pyogrio
+    from profileshift.cli import demo_survey_path, main
+    src = tmp_path / "s"
+    _sh.copytree(os.path.dirname(demo_survey_path()), src)
+    rows = list(_csv.reader(open(src / "benchmarks.csv")))
+    rows[0].append("owner")
+    for i, r in enumerate(rows[1:]):
+        r.append(f"team-{i % 3}")
+    with open(src / "benchmarks.csv", "w", newline="") as fh:
+        _csv.writer(fh).writerows(rows)
+    out = tmp_path / "o"
+    assert main(["run", str(src / "survey.toml"), "-o", str(out), "-q", "--no-pictures"]) == 0
+    res = list(_csv.DictReader(open(out / "results.csv")))
+    assert list(res[0])[-1] == "owner"                       # extras last
+    assert {r["id"]: r["owner"] for r in res}["R5"] == "team-1"
+    for layer in ("benchmarks", "vectors", "ellipses"):
+        df = pyogrio.read_dataframe(out / "results.gpkg", layer=layer)
+        assert "owner" in df.columns, layer
+        assert dict(zip(df["id"], df["owner"]))["R5"] == "team-1", layer
+    assert "moving" in pyogrio.read_dataframe(out / "results.gpkg", layer="vectors").columns
