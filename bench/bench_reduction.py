@@ -293,9 +293,11 @@ def main(argv=None):
         t_fused = min(t_fused, _time(lambda: fused(*args_f)))
 
     sub = list(range(args.python_alignments))
-    t1 = time.perf_counter()
-    py = pure_python(s, geo, sub)
-    t_py_sub = time.perf_counter() - t1
+    t_py_sub = np.inf
+    for _ in range(3):                  # best of three, like the vectorised timings
+        t1 = time.perf_counter()
+        py = pure_python(s, geo, sub)
+        t_py_sub = min(t_py_sub, time.perf_counter() - t1)
     n_sub = args.python_alignments * args.benchmarks * args.plates
     t_py = t_py_sub * n_rec / n_sub
     # the two implementations agree

@@ -336,8 +336,8 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
     use = pm["valid"][gb] & plate_ok[a_b]
     dX_k = np.where(use, dX_k, np.nan)
     dZ_k = np.where(use, dZ_k, np.nan)
-    n_used = use.sum(axis=1)
-    n_rej = pm["rejected"][gb].sum(axis=1)
+    n_used = np.count_nonzero(use, axis=1)
+    n_rej = np.count_nonzero(pm["rejected"][gb], axis=1)
     dead = np.flatnonzero(n_used == 0)
     if dead.size:
         g = gb[dead[0]]
@@ -354,12 +354,15 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
 
     # plate combination: mean, Bessel, Student t at 0.683
     with np.errstate(invalid="ignore", divide="ignore"):
+        # sums over the plates as matrix-vector products (BLAS; a strided axis-1 sum
+        # over 8 plates is several times slower)
+        ones = np.ones(dX_k.shape[1])
         vX = np.where(use, dX_k, 0.0)
         vZ = np.where(use, dZ_k, 0.0)
-        mX = vX.sum(axis=1) / n_used
-        mZ = vZ.sum(axis=1) / n_used
-        sX = np.sqrt((np.where(use, vX - mX[:, None], 0.0) ** 2).sum(axis=1) / (n_used - 1))
-        sZ = np.sqrt((np.where(use, vZ - mZ[:, None], 0.0) ** 2).sum(axis=1) / (n_used - 1))
+        mX = (vX @ ones) / n_used
+        mZ = (vZ @ ones) / n_used
+        sX = np.sqrt((np.where(use, vX - mX[:, None], 0.0) ** 2 @ ones) / (n_used - 1))
+        sZ = np.sqrt((np.where(use, vZ - mZ[:, None], 0.0) ** 2 @ ones) / (n_used - 1))
     sX = np.where(n_used > 1, sX, np.nan)
     sZ = np.where(n_used > 1, sZ, np.nan)
     for i in np.flatnonzero(n_used == 1):
@@ -453,10 +456,10 @@ def usable_plates(survey, pm, tg):
 def _pooled_pass_precision(survey, pm, ga, A):
     """m = 1/2 sqrt([d^2]/n) from accepted pass differences, per alignment, [A, 2]."""
     ok = pm["valid"] & ~np.isnan(pm["dpx"])
-    idx = np.repeat(ga, ok.shape[1])[ok.ravel()]
-    n = np.bincount(idx, minlength=A)
-    sx = np.bincount(idx, (pm["dpx"][ok]) ** 2, A)
-    sz = np.bincount(idx, (pm["dpz"][ok]) ** 2, A)
+    ones = np.ones(ok.shape[1])
+    n = np.bincount(ga, ok @ ones, A)
+    sx = np.bincount(ga, np.where(ok, pm["dpx"], 0.0) ** 2 @ ones, A)
+    sz = np.bincount(ga, np.where(ok, pm["dpz"], 0.0) ** 2 @ ones, A)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = 0.5 * np.sqrt(np.stack([sx, sz], -1) / n[:, None])
     override = survey.options.get("parallax_sigma_mm")
