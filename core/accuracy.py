@@ -18,28 +18,7 @@ With no control the result reduces to the corrected form of the printed
 
 import numpy as np
 
-__all__ = ["apriori", "direct_sensitivities"]
-
-
-def direct_sensitivities(f, x, z, Y, yi_, y0_, ZO, SX, OX, ZC, OZ):
-    """Partial derivatives of dX, dZ (working formulas, no correction).
-
-    Columns: S_X, S_Y, S_Z, O_X, O_Y, O_Z, dy (the point's own along shift).
-    All lengths in mm.  Returns two arrays ``[..., 7]``.
-    """
-    k = yi_ / y0_
-    dk_dy = 1.0 / y0_
-    dk_dSY = -(1.0 - k) / y0_
-    dk_dOY = -k / y0_
-    zero = np.zeros(np.broadcast(x, k).shape)
-    one = np.ones_like(zero)
-    DX = np.stack([one * (1 - k), -x / f + (OX - SX) * dk_dSY, zero,
-                   one * k, (OX - SX) * dk_dOY, zero,
-                   x / f + (OX - SX) * dk_dy], -1)
-    DZ = np.stack([zero, -z / f + (OZ - ZC + ZO) * dk_dSY, one * (1 - k),
-                   zero, (OZ - ZC + ZO) * dk_dOY, one * k,
-                   z / f + (OZ - ZC + ZO) * dk_dy], -1)
-    return DX, DZ
+__all__ = ["apriori", "sensitivities"]
 
 
 def _plate_mean(v):
@@ -67,12 +46,34 @@ def _mmT(A, B):
             (A[1][0] * B[0][0] + A[1][1] * B[0][1], A[1][0] * B[1][0] + A[1][1] * B[1][1]))
 
 
+def sensitivities(f, x, z, yi_, y0_, ZO, SX, OX, ZC, OZ):
+    """Non-zero partial derivatives of dX and dZ (the working formulas M5, M9).
+
+    Returns two dicts of arrays keyed by the input they differentiate: ``SX,
+    SY, SZ`` (station shift), ``OX, OY, OZ`` (target shift) and ``dy`` (the
+    point's own along-line shift).  All lengths in mm.
+    """
+    k = yi_ / y0_
+    dk_dSY = -(1.0 - k) / y0_
+    dk_dOY = -k / y0_
+    gx, gz = OX - SX, OZ - ZC + ZO
+    DX = {"SX": 1.0 - k, "SY": -x / f + gx * dk_dSY, "OX": k, "OY": gx * dk_dOY,
+          "dy": x / f + gx / y0_}
+    DZ = {"SY": -z / f + gz * dk_dSY, "SZ": 1.0 - k, "OY": gz * dk_dOY, "OZ": k,
+          "dy": z / f + gz / y0_}
+    return DX, DZ
+
+
+_BASE = ("SX", "SY", "SZ", "OX", "OY", "OZ")
+
+
 def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_plates):
     """mp_dX, mp_dZ (mm) of benchmarks ``gb``; see the module docstring.
 
-    Vectorised over all benchmarks at once; the only loop runs over control
-    slots (the largest number of controls of an alignment).  ``sigma`` is
-    ``[A, 2]``: precision of a pass mean in px and pz (mm).
+    Vectorised over all benchmarks, one 1-D array per non-zero sensitivity;
+    the only loop runs over control slots (the largest number of controls of
+    an alignment).  ``sigma`` is ``[A, 2]``: precision of a pass mean in px
+    and pz (mm).
     """
     from .reduction import _basis, OBS_SIGMA_MM, PRIOR_SIGMA_RAD
     f = geo.f
@@ -90,22 +91,19 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
 
     def geom(g, a, x, z):
         yi_ = geo.Y[g] + np.nan_to_num(geo.shift[g, 1]) - S[a, 1]
-        DX, DZ = direct_sensitivities(f, x, z, geo.Y[g], yi_, y0_[a], geo.O0[a, 2],
-                                      S[a, 0], O[a, 0], ZC[a], O[a, 2])
+        DX, DZ = sensitivities(f, x, z, yi_, y0_[a], geo.O0[a, 2], S[a, 0], O[a, 0],
+                               ZC[a], O[a, 2])
         return yi_, DX, DZ
 
     yi_, DX, DZ = geom(gb, a_b, xb, zb)
     n = len(gb)
+    r = yi_ / f                                           # object mm per image mm
     d0, d1 = sigma[a_b, 0] ** 2, sigma[a_b, 1] ** 2
-    # variances of the epoch-common inputs
-    var_S, var_O = geo.S_m[a_b] ** 2, geo.O_m[a_b] ** 2
-    var_dy = geo.shift_m[gb, 1] ** 2
-    sens_X_SO = DX[:, :6].copy()
-    sens_Z_SO = DZ[:, :6].copy()
-    sens_X_dy, sens_Z_dy = DX[:, 6].copy(), DZ[:, 6].copy()
-    img_x, img_z = d0.copy(), d1.copy()                        # the benchmark's own pointing
-    slot_var_X = np.zeros(n)
-    slot_var_Z = np.zeros(n)
+    sens_X = {u: DX.get(u, 0.0) for u in _BASE}
+    sens_Z = {u: DZ.get(u, 0.0) for u in _BASE}
+    img_x, img_z = d0.copy(), d1.copy()                   # the benchmark's own pointing
+    own_var_X = np.zeros(n)
+    own_var_Z = np.zeros(n)
     if len(ctl):
         a_c = ga[ctl]
         Bc = _mat(_basis(xc, zc, zO_raw0[a_c], f))
@@ -120,49 +118,53 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
         Bi = _mat(_basis(xb, zb, zO_raw0[a_b], f))
         BiN = _mm(Bi, ((Ni[:, 0, 0], Ni[:, 0, 1]), (Ni[:, 1, 0], Ni[:, 1, 1])))
         yc_, DXc, DZc = geom(ctl, a_c, xc, zc)
+        kc = f / yc_                                       # image mm per object mm, control
+        var_c = geo.shift_m[ctl] ** 2                      # [nc, 3]: across, along, up
         # control slots: the j-th control of each alignment
         order = np.argsort(a_c, kind="stable")
         first = np.searchsorted(a_c[order], np.arange(A))
         count = np.bincount(a_c, minlength=A)
         msum = [[np.zeros(n), np.zeros(n)], [np.zeros(n), np.zeros(n)]]
-        corr_X_SO = np.zeros((n, 6))
-        corr_Z_SO = np.zeros((n, 6))
         for j in range(int(count.max())):
-            has = count[a_b] > j
+            w = (count[a_b] > j).astype(float)
             ci = order[np.minimum(first[a_b] + j, len(order) - 1)]          # control row
-            w = has.astype(float)
-            Bcj = ((Bc[0][0][ci] * w, Bc[0][1][ci] * w), (Bc[1][0][ci] * w, Bc[1][1][ci] * w))
+            Bcj = tuple(tuple(Bc[p][q][ci] * w for q in range(2)) for p in range(2))
             M = _mmT(BiN, Bcj)                                               # B_i N^-1 B_c^T
-            for r in range(2):
-                for c in range(2):
-                    msum[r][c] += M[r][c]
+            for p in range(2):
+                for q in range(2):
+                    msum[p][q] += M[p][q]
             img_x += M[0][0] ** 2 * d0 + M[0][1] ** 2 * d1
             img_z += M[1][0] ** 2 * d0 + M[1][1] ** 2 * d1
-            # d(calc_c)/du (image mm per mm), rows x and z; columns S,O (6) and own (3)
-            k = (f / yc_[ci])[:, None]
-            dcx_SO, dcz_SO = -DXc[ci, :6] * k, -DZc[ci, :6] * k
-            dcx_own = np.stack([k[:, 0], -DXc[ci, 6] * k[:, 0], np.zeros(n)], -1)
-            dcz_own = np.stack([np.zeros(n), -DZc[ci, 6] * k[:, 0], k[:, 0]], -1)
-            corr_X_SO += M[0][0][:, None] * dcx_SO + M[0][1][:, None] * dcz_SO
-            corr_Z_SO += M[1][0][:, None] * dcx_SO + M[1][1][:, None] * dcz_SO
-            own_X = (M[0][0][:, None] * dcx_own + M[0][1][:, None] * dcz_own) * (yi_ / f)[:, None]
-            own_Z = (M[1][0][:, None] * dcx_own + M[1][1][:, None] * dcz_own) * (yi_ / f)[:, None]
-            var_c = geo.shift_m[ctl[ci]] ** 2
-            slot_var_X += np.sum(own_X ** 2 * var_c, axis=1) * w
-            slot_var_Z += np.sum(own_Z ** 2 * var_c, axis=1) * w
+            # the correction subtracts B_i theta; theta follows the control's predicted
+            # image shift, whose derivative is -(f/y_c') times the control's sensitivities
+            k = kc[ci]
+            for u in _BASE:
+                cx = DXc[u][ci] if u in DXc else 0.0
+                cz = DZc[u][ci] if u in DZc else 0.0
+                sens_X[u] = sens_X[u] - r * k * (M[0][0] * cx + M[0][1] * cz)
+                sens_Z[u] = sens_Z[u] - r * k * (M[1][0] * cx + M[1][1] * cz)
+            # the control's own shift: across (x), along (both), up (z)
+            vc = var_c[ci]
+            cy_x = M[0][0] * DXc["dy"][ci] + M[0][1] * DZc["dy"][ci]
+            cy_z = M[1][0] * DXc["dy"][ci] + M[1][1] * DZc["dy"][ci]
+            own_var_X += w * (r * k) ** 2 * (M[0][0] ** 2 * vc[:, 0] + cy_x ** 2 * vc[:, 1]
+                                             + M[0][1] ** 2 * vc[:, 2])
+            own_var_Z += w * (r * k) ** 2 * (M[1][0] ** 2 * vc[:, 0] + cy_z ** 2 * vc[:, 1]
+                                             + M[1][1] ** 2 * vc[:, 2])
         # the target's pointing enters through every control: (I - sum M)
         I_M = ((1 - msum[0][0], -msum[0][1]), (-msum[1][0], 1 - msum[1][1]))
         img_x += I_M[0][0] ** 2 * d0 + I_M[0][1] ** 2 * d1
         img_z += I_M[1][0] ** 2 * d0 + I_M[1][1] ** 2 * d1
-        sens_X_SO += (yi_ / f)[:, None] * corr_X_SO
-        sens_Z_SO += (yi_ / f)[:, None] * corr_Z_SO
     else:
         img_x += d0
         img_z += d1
-    var_SO = np.concatenate([var_S, var_O], axis=1)
-    var_X = np.sum(sens_X_SO ** 2 * var_SO, axis=1) + sens_X_dy ** 2 * var_dy + slot_var_X
-    var_Z = np.sum(sens_Z_SO ** 2 * var_SO, axis=1) + sens_Z_dy ** 2 * var_dy + slot_var_Z
+    vS, vO = geo.S_m[a_b] ** 2, geo.O_m[a_b] ** 2
+    var_u = {"SX": vS[:, 0], "SY": vS[:, 1], "SZ": vS[:, 2],
+             "OX": vO[:, 0], "OY": vO[:, 1], "OZ": vO[:, 2]}
+    var_dy = geo.shift_m[gb, 1] ** 2
+    var_X = sum(sens_X[u] ** 2 * var_u[u] for u in _BASE) + DX["dy"] ** 2 * var_dy + own_var_X
+    var_Z = sum(sens_Z[u] ** 2 * var_u[u] for u in _BASE) + DZ["dy"] ** 2 * var_dy + own_var_Z
     m = np.maximum(n_plates, 1)
-    var_X += (yi_ / f) ** 2 * img_x / m
-    var_Z += (yi_ / f) ** 2 * img_z / m
+    var_X = var_X + r ** 2 * img_x / m
+    var_Z = var_Z + r ** 2 * img_z / m
     return np.sqrt(var_X), np.sqrt(var_Z)
