@@ -324,20 +324,21 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
                             f"{', '.join(str(survey.plates[a][k]) for k in ks)} dropped: no "
                             "control usable on them")
 
-    bmk = np.flatnonzero(role == ROLE_BENCHMARK)
-    gb = bmk
+    gb = np.flatnonzero(role == ROLE_BENCHMARK)
     a_b = ga[gb]
+    # every alignment point at once (targets and controls too, dropped below): the
+    # [point, plate] arrays are used in place instead of copied out for the benchmarks
+    G_all = np.arange(G)
     if method == "rigorous":
-        dX_k, dZ_k = _displacement_rigorous(geo, gb, a_b, x0[gb], z0[gb], dx[gb], dz[gb],
+        dX_k, dZ_k = _displacement_rigorous(geo, G_all, ga, x0, z0, dx, dz,
                                             C1, alpha, kappa, omega, O1, zO_raw0)
     else:
-        dX_k, dZ_k = _displacement_paper(geo, gb, a_b, x0[gb], z0[gb], dx[gb], dz[gb],
+        dX_k, dZ_k = _displacement_paper(geo, G_all, ga, x0, z0, dx, dz,
                                          kappa, omega, zO_raw0)
-    use = pm["valid"][gb] & plate_ok[a_b]
-    dX_k = np.where(use, dX_k, np.nan)
-    dZ_k = np.where(use, dZ_k, np.nan)
-    n_used = np.count_nonzero(use, axis=1)
-    n_rej = np.count_nonzero(pm["rejected"][gb], axis=1)
+    use = pm["valid"] & plate_ok[ga]
+    n_used_all = np.count_nonzero(use, axis=1)
+    n_used = n_used_all[gb]
+    n_rej = np.count_nonzero(pm["rejected"], axis=1)[gb]
     dead = np.flatnonzero(n_used == 0)
     if dead.size:
         g = gb[dead[0]]
@@ -359,10 +360,11 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
         ones = np.ones(dX_k.shape[1])
         vX = np.where(use, dX_k, 0.0)
         vZ = np.where(use, dZ_k, 0.0)
-        mX = (vX @ ones) / n_used
-        mZ = (vZ @ ones) / n_used
-        sX = np.sqrt((np.where(use, vX - mX[:, None], 0.0) ** 2 @ ones) / (n_used - 1))
-        sZ = np.sqrt((np.where(use, vZ - mZ[:, None], 0.0) ** 2 @ ones) / (n_used - 1))
+        mXa = (vX @ ones) / n_used_all
+        mZa = (vZ @ ones) / n_used_all
+        sX = np.sqrt((np.where(use, vX - mXa[:, None], 0.0) ** 2 @ ones)[gb] / (n_used - 1))
+        sZ = np.sqrt((np.where(use, vZ - mZa[:, None], 0.0) ** 2 @ ones)[gb] / (n_used - 1))
+        mX, mZ = mXa[gb], mZa[gb]
     sX = np.where(n_used > 1, sX, np.nan)
     sZ = np.where(n_used > 1, sZ, np.nan)
     for i in np.flatnonzero(n_used == 1):
@@ -387,14 +389,19 @@ def _reduce(survey, method=None, grid_scale=1.0, progress=None):
                         "precision in mp_dX_mm, mp_dZ_mm comes from the plate scatter "
                         "(Bessel) instead of the pass differences (set [options] "
                         "parallax_sigma_mm to give it)")
-    mp_dX, mp_dZ = apriori(geo, survey, gb, a_b, x0[gb], z0[gb], ctl, x0[ctl], z0[ctl],
+    # the a-priori errors need the plate means of the reference image coordinates only
+    from .accuracy import _plate_mean
+    xm, zm = _plate_mean(x0)[:, None], _plate_mean(z0)[:, None]
+    mp_dX, mp_dZ = apriori(geo, survey, gb, a_b, xm[gb], zm[gb], ctl, xm[ctl], zm[ctl],
                            zO_raw0, np.where(np.isnan(sig), 0.0, sig), n_used)
     fb = no_pairs[a_b]
     mp_dX = np.where(fb, np.hypot(mp_dX, m_dX), mp_dX)
     mp_dZ = np.where(fb, np.hypot(mp_dZ, m_dZ), mp_dZ)
     tick(0.9)
-    plate_detail = dict(dX=dX_k, dZ=dZ_k, used=use, kappa=kappa, omega=omega,
-                        plate_ok=plate_ok, pass_diff_px=pm["dpx"], pass_diff_pz=pm["dpz"])
+    # per-plate detail per alignment point ([G, P]; `rows` selects the benchmarks)
+    plate_detail = dict(dX=np.where(use, dX_k, np.nan), dZ=np.where(use, dZ_k, np.nan),
+                        used=use, rows=gb, kappa=kappa, omega=omega, plate_ok=plate_ok,
+                        pass_diff_px=pm["dpx"], pass_diff_pz=pm["dpz"])
     res = Results.assemble(
         survey, geo, method=method, gb=gb, dX=mX, dZ=mZ, m_dX=m_dX, m_dZ=m_dZ,
         ci_dX=ci_dX, ci_dZ=ci_dZ, mp_dX=mp_dX, mp_dZ=mp_dZ, n_plates=n_used,

@@ -40,8 +40,10 @@ class Results:
     meta : dict
         Lineage; see the module docstring.
     plates : dict
-        Per-plate detail (``dX``, ``dZ`` ``[n_benchmarks, P]`` mm, ``used``,
-        per-alignment ``kappa``/``omega`` rad) for diagnostics.
+        Per-plate detail for diagnostics: ``dX``, ``dZ`` (mm) and ``used`` per
+        alignment point and plate ``[G, P]``, ``rows`` (the alignment points
+        that are photographed benchmarks, in row order of the benchmark
+        results), per alignment and plate ``kappa``/``omega`` (rad).
     """
 
     def __init__(self, columns, meta, plates=None):
