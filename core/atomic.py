@@ -51,14 +51,8 @@ def write_atomic(path, writer):
     os.close(fd)
     try:
         if callable(writer):
-            os.unlink(tmp)
-            writer(tmp)
-        else:
-            data = writer.encode("utf-8") if isinstance(writer, str) else writer
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
+            os.unlink(tmp)          # the writer creates its own file (e.g. a GeoPackage)
+        _write_payload(tmp, writer)
         os.replace(tmp, path)
     except OSError as e:
         _remove(tmp)
@@ -66,6 +60,18 @@ def write_atomic(path, writer):
     except BaseException:
         _remove(tmp)
         raise
+
+
+def _write_payload(path, writer):
+    """``writer(path)``, or write bytes / str (UTF-8) to ``path`` and sync it."""
+    if callable(writer):
+        writer(path)
+        return
+    data = writer.encode("utf-8") if isinstance(writer, str) else writer
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def _remove(p):
@@ -115,14 +121,7 @@ class AtomicBatch:
         """Write output ``name``: ``writer(staging_path)``, or bytes / str (UTF-8)."""
         tmp = self.path(name)
         try:
-            if callable(writer):
-                writer(tmp)
-            else:
-                data = writer.encode("utf-8") if isinstance(writer, str) else writer
-                with open(tmp, "wb") as fh:
-                    fh.write(data)
-                    fh.flush()
-                    os.fsync(fh.fileno())
+            _write_payload(tmp, writer)
         except OSError as e:
             raise SurveyError(f"cannot write the output ({e.strerror or e})",
                               os.path.join(self.outdir, name)) from None
