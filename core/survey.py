@@ -353,13 +353,7 @@ def build_survey(data, tables, source="", meta=None):
     bt = tables["benchmarks"]
     bt.require("id", "profile", "alignment", "E_m", "N_m", "H_m")
     ids = bt.strings("id")
-    seen = {}
-    for i, bid in enumerate(ids):
-        if bid in seen:
-            raise bt.error(f"duplicate benchmark id '{bid}' (first at row "
-                           f"{bt.row_numbers[seen[bid]]})", i, "id")
-        seen[bid] = i
-    bindex = seen
+    bindex = _no_dupes(bt, ids, "duplicate benchmark id")
     bm = Benchmarks(ids, bt.strings("profile"), bt.strings("alignment", required=False),
                     bt.floats("E_m"), bt.floats("N_m"), bt.floats("H_m"),
                     bt.extra_columns({"id", "profile", "alignment", "E_m", "N_m", "H_m"}),
@@ -619,10 +613,12 @@ def _lookup(table, ids, bindex, bname):
     return out
 
 
-def _no_dupes(table, ids):
+def _no_dupes(table, ids, what="duplicate row for benchmark"):
+    """{id: record index}; SurveyError at the second occurrence of an id."""
     seen = {}
     for i, v in enumerate(ids):
         if v in seen:
-            raise table.error(f"duplicate row for benchmark '{v}' (first at row "
+            raise table.error(f"{what} '{v}' (first at row "
                               f"{table.row_numbers[seen[v]]})", i, "id")
         seen[v] = i
+    return seen
