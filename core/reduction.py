@@ -500,13 +500,17 @@ def _predict_controls(geo, a, Pc, C1, alpha, kappa, omega, O1):
     return xc - xo, zc - zo
 
 
+def _zero_orientation(A, P):
+    """No orientation change on any plate: kappa, omega and an all-False 'corrected'."""
+    return np.zeros((A, P)), np.zeros((A, P)), np.zeros((A, P), dtype=bool)
+
+
 def _orientation_rigorous(geo, ga, ctl, ok_pt, x0, z0, dx, dz, C1, O1, alpha, zO_raw0, tg):
     """Per-plate swing and tilt from the controls by Gauss-Newton, exact model."""
     A, P = len(geo.E0), dx.shape[1]
-    kappa = np.zeros((A, P))
-    omega = np.zeros((A, P))
+    kappa, omega, none = _zero_orientation(A, P)
     if ctl.size == 0:
-        return kappa, omega, np.zeros((A, P), dtype=bool)
+        return kappa, omega, none
     a = ga[ctl]
     Pc = _control_positions(geo, ctl, x0[ctl], z0[ctl], tg, ga)
     mx = x0[ctl] + dx[ctl]
@@ -622,10 +626,9 @@ def _focal(geo, a, x0, z0, dx, dz):
 
 def _orientation_paper(geo, ga, ctl, ok_pt, x0, z0, dx, dz, zO_raw0):
     A, P = len(geo.E0), dx.shape[1]
-    kappa = np.zeros((A, P))
-    omega = np.zeros((A, P))
+    kappa, omega, none = _zero_orientation(A, P)
     if ctl.size == 0:
-        return kappa, omega, np.zeros((A, P), dtype=bool)
+        return kappa, omega, none
     a = ga[ctl]
     c = _linear_forward(geo, ctl, a, x0[ctl], z0[ctl], zO_raw0)
     f = geo.f
