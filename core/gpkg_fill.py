@@ -1,0 +1,375 @@
+"""Bulk filling of an empty GeoPackage feature table from numpy columns.
+
+The QGIS plugin lets QGIS (GDAL) create each output table, so that the
+destination syntax, the CRS, the field types, the spatial index and the
+layer loading stay QGIS's; the features then go in here, in one SQLite
+transaction, with the geometries packed by numpy instead of one
+``QgsFeature`` per row.  Only the standard library's :mod:`sqlite3` and numpy
+are used (QGIS's own Python has both).
+
+What a GeoPackage 1.2/1.3 reader expects of the filled table, and what is done:
+
+* geometry blobs: ``GP`` header (version 0, little endian, envelope
+  [minx, maxx, miny, maxy] for lines and polygons and none for points, as GDAL
+  writes them), the ``srs_id`` of ``gpkg_geometry_columns``, then ISO WKB;
+  a row with a NaN coordinate gets a NULL geometry;
+* the R*Tree ``rtree_<table>_<geometry>`` (if the table has one) gets the
+  envelope of every non-NULL geometry;
+* the table's triggers (R*Tree maintenance, GDAL's feature count) are dropped
+  for the bulk insert and recreated from their own SQL afterwards, so later
+  edits in QGIS keep the index and the count right;
+* ``gpkg_contents`` gets the extent and ``last_change``; GDAL's
+  ``gpkg_ogr_contents`` (if present) the feature count.
+
+Examples
+--------
+>>> import numpy as np
+>>> blobs, env = geometry_blobs(np.array([[1.0, 2.0], [np.nan, 0.0]]), "point", 32635)
+>>> blobs[0][:2], blobs[1], env[0].tolist()
+(b'GP', None, [1.0, 1.0, 2.0, 2.0])
+"""
+
+import sqlite3
+
+import numpy as np
+
+__all__ = ["wkb_records", "geometry_blobs", "sql_values", "feature_table", "fill_feature_table",
+           "GpkgFillError"]
+
+KINDS = {"point": 1, "line": 2, "polygon": 3}
+CHUNK = 20000
+
+
+class GpkgFillError(Exception):
+    """The table is not one this module can fill (the caller falls back)."""
+
+
+def wkb_records(coords, kind, header=()):
+    """Little-endian ISO WKB of ``n`` points ([n, 2]), lines or single-ring
+    polygons ([n, m, 2]) as one numpy structured array (one record each).
+
+    ``header``: extra leading fields (name, dtype[, shape]) of every record,
+    e.g. the GeoPackage binary header; they are left zero.
+    """
+    coords = np.ascontiguousarray(coords, dtype="<f8")
+    n = coords.shape[0]
+    head = list(header) + [("bo", "u1"), ("t", "<u4")]
+    if kind == "point":
+        dt = np.dtype(head + [("xy", "<f8", (2,))])
+    else:
+        m = coords.shape[1]
+        head += [("r", "<u4")] if kind == "polygon" else []
+        dt = np.dtype(head + [("n", "<u4"), ("xy", "<f8", (m, 2))])
+    arr = np.zeros(n, dtype=dt)
+    arr["bo"] = 1
+    arr["t"] = KINDS[kind]
+    if kind == "polygon":
+        arr["r"] = 1
+    if kind != "point":
+        arr["n"] = coords.shape[1]
+    arr["xy"] = coords.reshape((n,) + dt["xy"].shape)
+    return arr
+
+
+def geometry_blobs(coords, kind, srs_id):
+    """GeoPackage geometry blobs of core coordinate arrays.
+
+    Parameters
+    ----------
+    coords : ndarray, [n, 2] (points) or [n, m, 2] (lines; polygons as closed rings), m
+    kind : {'point', 'line', 'polygon'}
+    srs_id : int
+        ``gpkg_spatial_ref_sys.srs_id`` of the table's geometry column.
+
+    Returns
+    -------
+    blobs : list of bytes or None
+        None where a coordinate is not finite (NULL geometry).
+    envelopes : ndarray, [n, 4]
+        minx, maxx, miny, maxy of each geometry (NaN for NULL ones), m.
+    """
+    coords = np.asarray(coords, float)
+    n = coords.shape[0]
+    xy = coords.reshape(n, -1, 2)
+    ok = np.isfinite(xy).all(axis=(1, 2)) if n else np.zeros(0, bool)
+    env = np.full((n, 4), np.nan)
+    if ok.any():
+        env[ok, 0] = xy[ok, :, 0].min(axis=1)
+        env[ok, 1] = xy[ok, :, 0].max(axis=1)
+        env[ok, 2] = xy[ok, :, 1].min(axis=1)
+        env[ok, 3] = xy[ok, :, 1].max(axis=1)
+    header = [("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs_id", "<i4")]
+    if kind != "point":
+        header.append(("envelope", "<f8", (4,)))
+    arr = wkb_records(np.where(np.isfinite(coords), coords, 0.0), kind, header)
+    arr["magic"] = b"GP"
+    arr["flags"] = 0x01 if kind == "point" else 0x03   # little endian; envelope xy or none
+    arr["srs_id"] = srs_id
+    if kind != "point":
+        arr["envelope"] = np.nan_to_num(env)
+    buf, size = arr.tobytes(), arr.dtype.itemsize
+    blobs = [buf[i * size:(i + 1) * size] for i in range(n)]
+    for i in np.flatnonzero(~ok).tolist():
+        blobs[i] = None
+    return blobs, env
+
+
+def sql_values(a):
+    """A column as a list of SQLite values: floats with NULL for NaN/inf,
+    ints, bools (stored 0/1), str or NULL."""
+    a = np.asarray(a)
+    if a.dtype.kind == "f":
+        bad = ~np.isfinite(a)
+        if bad.any():
+            out = a.astype(object)
+            out[bad] = None
+            return out.tolist()
+        return a.tolist()
+    if a.dtype.kind in "iub":
+        return a.tolist()
+    cells = a.tolist()
+    if set(map(type, cells)) <= {str, type(None)}:
+        return cells
+    return [None if v is None else str(v) for v in cells]
+
+
+def _round_out(box):
+    """Boxes [minx, maxx, miny, maxy] widened to float32 values (min down,
+    max up), as SQLite's R*Tree stores them; returned as float64."""
+    f = box.astype(np.float32)
+    lo, hi = f[:, 0::2], f[:, 1::2]
+    lo = np.where(lo.astype(float) > box[:, 0::2], np.nextafter(lo, np.float32(-np.inf)), lo)
+    hi = np.where(hi.astype(float) < box[:, 1::2], np.nextafter(hi, np.float32(np.inf)), hi)
+    out = np.empty(box.shape, np.float32)
+    out[:, 0::2], out[:, 1::2] = lo, hi
+    return out.astype(float)
+
+
+def _str_pack(box, m):
+    """Sort-Tile-Recursive grouping of boxes into nodes of at most ``m``:
+    (order of the entries, start of each node in that order)."""
+    n = len(box)
+    nodes = -(-n // m)
+    slices = int(np.ceil(np.sqrt(nodes)))
+    cx, cy = box[:, 0] + box[:, 1], box[:, 2] + box[:, 3]
+    by_x = np.argsort(cx, kind="stable")
+    slice_of = np.empty(n, np.int64)
+    slice_of[by_x] = np.arange(n) // (slices * m)
+    order = np.lexsort((cy, slice_of))
+    pos = np.arange(n)
+    sl = slice_of[order]
+    first = np.searchsorted(sl, sl, side="left")     # start of each entry's slice
+    node_key = sl * (slices + 1) + (pos - first) // m
+    starts = np.flatnonzero(np.r_[True, node_key[1:] != node_key[:-1]])
+    return order, starts
+
+
+def rtree_levels(box, max_cells):
+    """An R-tree over ``box`` ([n, 4] minx, maxx, miny, maxy) packed bottom-up
+    by STR: a list of levels (leaves first), each (order, starts, node boxes);
+    the root holds the last level's node boxes (or ``box`` itself)."""
+    levels = []
+    while len(box) > max_cells:
+        order, starts = _str_pack(box, max_cells)
+        sb = box[order]
+        up = np.column_stack([np.minimum.reduceat(sb[:, 0], starts),
+                              np.maximum.reduceat(sb[:, 1], starts),
+                              np.minimum.reduceat(sb[:, 2], starts),
+                              np.maximum.reduceat(sb[:, 3], starts)])
+        levels.append((order, starts, sb))
+        box = up
+    return levels, box
+
+
+def _node_blobs(ids, boxes, starts, node_size, depth=0):
+    """SQLite R*Tree node blobs: big-endian u16 depth (root only) and cell
+    count, then cells of i64 id and 4 float32 coordinates, zero padded."""
+    count = len(starts)
+    sizes = np.diff(np.r_[starts, len(ids)])
+    cell = np.dtype([("id", ">i8"), ("c", ">f4", (4,))])
+    m = (node_size - 4) // cell.itemsize
+    fields = [("depth", ">u2"), ("n", ">u2"), ("cells", cell, (m,))]
+    if node_size - 4 - m * cell.itemsize:
+        fields.append(("pad", "u1", (node_size - 4 - m * cell.itemsize,)))
+    nodes = np.zeros(count, dtype=fields)
+    nodes["depth"][:] = depth
+    nodes["n"] = sizes
+    node_of = np.repeat(np.arange(count), sizes)
+    slot = np.arange(len(ids)) - starts[node_of]
+    nodes["cells"]["id"][node_of, slot] = ids
+    nodes["cells"]["c"][node_of, slot] = boxes
+    buf, size = nodes.tobytes(), nodes.dtype.itemsize
+    return [buf[i * size:(i + 1) * size] for i in range(count)]
+
+
+def _write_rtree(con, rtree, rowids, box):
+    """Bulk-load the empty R*Tree ``rtree`` (its shadow tables _node, _parent
+    and _rowid, as GDAL's own bulk loader does) with ``rowids`` and their
+    boxes; the node size is the existing root node's."""
+    q = _quote(rtree + "_node")
+    size = con.execute("SELECT length(data) FROM %s WHERE nodeno = 1" % q).fetchone()
+    if size is None or con.execute("SELECT count(*) FROM %s" % _quote(rtree + "_rowid")
+                                   ).fetchone()[0]:
+        raise GpkgFillError("the spatial index %s is not empty" % rtree)
+    node_size = size[0]
+    max_cells = (node_size - 4) // 24
+    box = _round_out(np.asarray(box, float))
+    levels, root_box = rtree_levels(box, max_cells)
+    depth = len(levels)
+    # node numbers: the root is 1, then its children's level, down to the leaves
+    counts = [len(lv[1]) for lv in levels]
+    first = {}
+    nxt = 2
+    for k in range(depth - 1, -1, -1):
+        first[k] = nxt
+        nxt += counts[k]
+    nodes, parents = [], []
+    leaf_of = None
+    ids = np.asarray(rowids, np.int64)
+    for k, (order, starts, sb) in enumerate(levels):
+        numbers = first[k] + np.arange(counts[k])
+        cell_ids = ids[order]
+        nodes.extend(zip(numbers.tolist(), _node_blobs(cell_ids, sb, starts, node_size)))
+        if k == 0:
+            leaf_of = (cell_ids, np.repeat(numbers, np.diff(np.r_[starts, len(cell_ids)])))
+        else:
+            parents.append((cell_ids, np.repeat(numbers, np.diff(np.r_[starts, len(cell_ids)]))))
+        ids = numbers
+    root = _node_blobs(ids, root_box, np.array([0]), node_size, depth)[0]
+    if depth:
+        parents.append((ids, np.ones(len(ids), np.int64)))
+    else:
+        leaf_of = (ids, np.ones(len(ids), np.int64))
+    con.execute("UPDATE %s SET data = ? WHERE nodeno = 1" % q, (root,))
+    con.executemany("INSERT INTO %s VALUES (?, ?)" % q, nodes)
+    for child, parent in parents:
+        con.executemany("INSERT INTO %s VALUES (?, ?)" % _quote(rtree + "_parent"),
+                        zip(child.tolist(), parent.tolist()))
+    con.executemany("INSERT INTO %s VALUES (?, ?)" % _quote(rtree + "_rowid"),
+                    zip(leaf_of[0].tolist(), leaf_of[1].tolist()))
+
+
+def _quote(name):
+    return '"' + str(name).replace('"', '""') + '"'
+
+
+def feature_table(path, layer_name=None):
+    """The feature table to fill in the GeoPackage at ``path``: its name, or
+    raises :class:`GpkgFillError` (not a GeoPackage, no such layer, several
+    layers and none named)."""
+    try:
+        con = sqlite3.connect("file:%s?mode=ro" % path, uri=True)
+    except sqlite3.Error as e:
+        raise GpkgFillError(str(e)) from None
+    try:
+        rows = con.execute("SELECT table_name FROM gpkg_contents "
+                           "WHERE data_type = 'features'").fetchall()
+    except sqlite3.Error as e:
+        raise GpkgFillError(str(e)) from None
+    finally:
+        con.close()
+    names = [r[0] for r in rows]
+    if layer_name is not None:
+        for t in names:
+            if t.lower() == str(layer_name).lower():
+                return t
+        raise GpkgFillError("no feature table %r in %s" % (layer_name, path))
+    if len(names) != 1:
+        raise GpkgFillError("%d feature tables in %s and none named" % (len(names), path))
+    return names[0]
+
+
+def fill_feature_table(path, table, columns, names, coords, kind, progress=None):
+    """Insert every row into the empty feature table ``table`` of ``path``.
+
+    Parameters
+    ----------
+    path : str
+        The GeoPackage (closed by whoever created it).
+    table : str
+        Its feature table, with a column for each of ``names`` (and nothing
+        else that needs a value).
+    columns : mapping of name -> 1-D array
+        Attribute values, NaN as NULL.
+    names : sequence of str
+        The columns to write, in order.
+    coords : ndarray
+        [n, 2] or [n, m, 2] coordinates in the table's CRS (see
+        :func:`geometry_blobs`).
+    kind : {'point', 'line', 'polygon'}
+    progress : callable(fraction) or None
+        Called after each chunk; an exception it raises (a cancel) rolls the
+        whole insert back and propagates.
+
+    Raises
+    ------
+    GpkgFillError
+        The table is missing, not empty, or lacks one of ``names``; nothing
+        has been written then.
+    """
+    coords = np.asarray(coords, float)
+    n = coords.shape[0]
+    con = sqlite3.connect(path, isolation_level=None)
+    try:
+        try:
+            geo = con.execute("SELECT column_name, srs_id FROM gpkg_geometry_columns "
+                              "WHERE lower(table_name) = lower(?)", (table,)).fetchone()
+            info = con.execute("PRAGMA table_info(%s)" % _quote(table)).fetchall()
+        except sqlite3.Error as e:
+            raise GpkgFillError(str(e)) from None
+        if geo is None or not info:
+            raise GpkgFillError("%s has no feature table %r" % (path, table))
+        gcol, srs_id = geo
+        present = {r[1].lower(): r[1] for r in info}
+        pk = [r[1] for r in info if r[5]]
+        missing = [c for c in names if c.lower() not in present]
+        if missing or len(pk) != 1:
+            raise GpkgFillError("table %r lacks the columns %s" % (table, ", ".join(missing)
+                                                                  or "(primary key)"))
+        con.execute("BEGIN IMMEDIATE")
+        try:
+            if con.execute("SELECT count(*) FROM %s" % _quote(table)).fetchone()[0]:
+                raise GpkgFillError("table %r is not empty" % table)
+            triggers = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'trigger'"
+                                   " AND lower(tbl_name) = lower(?)", (table,)).fetchall()
+            rtree = "rtree_%s_%s" % (table, gcol)
+            has_rtree = con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                                    "lower(name) = lower(?)", (rtree,)).fetchone() is not None
+            for name, _ in triggers:
+                con.execute("DROP TRIGGER %s" % _quote(name))
+            blobs, env = geometry_blobs(coords, kind, srs_id)
+            values = [sql_values(columns[c]) for c in names]
+            fids = range(1, n + 1)
+            sql = "INSERT INTO %s (%s) VALUES (%s)" % (
+                _quote(table), ", ".join(_quote(c) for c in [pk[0], gcol] + list(names)),
+                ", ".join("?" * (len(names) + 2)))
+            ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
+            for start in range(0, n, CHUNK):
+                stop = min(n, start + CHUNK)
+                con.executemany(sql, zip(fids[start:stop], blobs[start:stop],
+                                         *[v[start:stop] for v in values]))
+                if progress is not None:
+                    progress(0.9 * stop / n)
+            if has_rtree and ok.any():
+                idx = np.flatnonzero(ok)
+                _write_rtree(con, rtree, idx + 1, env[idx])
+            ext = ((float(env[ok, 0].min()), float(env[ok, 2].min()), float(env[ok, 1].max()),
+                    float(env[ok, 3].max())) if ok.any() else (None, None, None, None))
+            con.execute("UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ?, "
+                        "last_change = strftime('%Y-%m-%dT%H:%M:%fZ', 'now') "
+                        "WHERE lower(table_name) = lower(?)", ext + (table,))
+            if con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                           "name = 'gpkg_ogr_contents'").fetchone():
+                con.execute("UPDATE gpkg_ogr_contents SET feature_count = ? "
+                            "WHERE lower(table_name) = lower(?)", (n, table))
+            for _, trigger_sql in triggers:
+                con.execute(trigger_sql)
+            con.execute("COMMIT")
+        except BaseException:
+            con.execute("ROLLBACK")
+            raise
+    finally:
+        con.close()
+    if progress is not None:
+        progress(1.0)
+    return n

@@ -1,0 +1,175 @@
+"""core.gpkg_fill (the plugin's bulk GeoPackage writer) against GDAL and
+shapely: GDAL creates the empty table, gpkg_fill inserts, then GDAL (pyogrio),
+SQLite's own rtreecheck() and shapely's WKB writer judge the result."""
+
+import sqlite3
+
+import numpy as np
+import pytest
+
+from profileshift import gpkg_fill
+
+pyogrio = pytest.importorskip("pyogrio")
+shapely = pytest.importorskip("shapely")
+gpd = pytest.importorskip("geopandas")
+
+CRS = "EPSG:32635"
+
+
+def empty_layer(path, kind, columns, layer="t"):
+    """A GDAL-made GeoPackage table with the columns' types and no rows."""
+    proto = {"point": shapely.Point(0, 0), "line": shapely.LineString([(0, 0), (1, 1)]),
+             "polygon": shapely.Polygon([(0, 0), (1, 0), (1, 1)])}[kind]
+    data = {k: np.asarray(v)[:1] for k, v in columns.items()}
+    gdf = gpd.GeoDataFrame(data, geometry=[proto], crs=CRS)
+    gdf.iloc[:0].to_file(path, layer=layer, driver="GPKG", engine="pyogrio")
+
+
+def sample(n, kind, seed=0):
+    rng = np.random.default_rng(seed)
+    cols = {"id": np.array(["B%d" % i for i in range(n)], dtype=object),
+            "dX_mm": rng.normal(0, 5, n), "n_plates": rng.integers(1, 9, n),
+            "moving": rng.random(n) < 0.5, "note": np.array(["é"] * n, dtype=object)}
+    cols["dX_mm"][1] = np.nan
+    cols["note"][2] = None
+    base = np.column_stack([350000 + rng.uniform(0, 2000, n), 5420000 + rng.uniform(0, 2000, n)])
+    if kind == "point":
+        coords = base
+    elif kind == "line":
+        coords = np.stack([base, base + rng.normal(0, 3, (n, 2))], axis=1)
+    else:
+        t = np.linspace(0, 2 * np.pi, 9)
+        ring = np.stack([np.cos(t), np.sin(t)], axis=1)
+        coords = base[:, None, :] + 2.0 * ring[None, :, :]
+        coords[:, -1] = coords[:, 0]
+    coords = coords.copy()
+    coords[3] = np.nan   # a NULL geometry
+    return cols, coords
+
+
+@pytest.mark.parametrize("kind,n", [("point", 5000), ("line", 700), ("polygon", 60),
+                                    ("point", 4)])
+def test_filled_table_reads_back_in_gdal(tmp_path, kind, n):
+    cols, coords = sample(n, kind)
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, kind, cols)
+    assert gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, kind) == n
+    got = pyogrio.read_dataframe(path, layer="t", fid_as_index=True)
+    assert len(got) == n and list(got.index) == list(range(1, n + 1))
+    assert got.crs.to_epsg() == 32635
+    assert list(got["id"]) == list(cols["id"])
+    v = got["dX_mm"].to_numpy(float)
+    assert np.isnan(v[1]) and np.array_equal(v[~np.isnan(v)], cols["dX_mm"][~np.isnan(v)])
+    assert list(got["n_plates"]) == cols["n_plates"].tolist()
+    assert list(got["moving"].astype(bool)) == cols["moving"].tolist()
+    assert got["note"].iloc[3] == "é" and got["note"].isna().tolist()[2]
+    geoms = got.geometry.to_numpy()
+    assert geoms[3] is None
+    ok = [i for i in range(n) if i != 3]
+    got_xy = shapely.get_coordinates(geoms[ok])
+    assert np.array_equal(got_xy, coords[ok].reshape(-1, 2))
+    # GDAL's extent and feature count
+    info = pyogrio.read_info(path, layer="t")
+    assert info["features"] == n
+    lo = np.nanmin(coords.reshape(-1, 2), axis=0)
+    hi = np.nanmax(coords.reshape(-1, 2), axis=0)
+    assert np.allclose(info["total_bounds"], [lo[0], lo[1], hi[0], hi[1]], rtol=0, atol=1e-9)
+
+
+def test_geometry_blobs_are_shapelys_iso_wkb_after_the_gpkg_header():
+    cols, coords = sample(50, "polygon")
+    blobs, env = gpkg_fill.geometry_blobs(coords, "polygon", 7)
+    for i in (0, 7, 49):
+        b = blobs[i]
+        assert b[:2] == b"GP" and b[2] == 0 and b[3] == 0x03
+        assert int.from_bytes(b[4:8], "little") == 7
+        e = np.frombuffer(b[8:40], "<f8")
+        poly = shapely.Polygon(coords[i])
+        x0, y0, x1, y1 = poly.bounds
+        assert e.tolist() == [x0, x1, y0, y1] == env[i].tolist()
+        assert b[40:] == shapely.to_wkb(poly, flavor="iso", byte_order=1)
+    pts, _ = gpkg_fill.geometry_blobs(np.array([[1.5, -2.0]]), "point", 1)
+    assert pts[0][3] == 0x01 and pts[0][8:] == shapely.to_wkb(shapely.Point(1.5, -2.0),
+                                                             flavor="iso", byte_order=1)
+    assert blobs[3] is None
+
+
+def test_spatial_index_is_valid_and_answers_like_brute_force(tmp_path):
+    n = 20000
+    cols, coords = sample(n, "point", seed=3)
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, "point", cols)
+    gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, "point")
+    con = sqlite3.connect(path)
+    assert con.execute("SELECT rtreecheck('rtree_t_geom')").fetchone()[0] == "ok"
+    assert con.execute("SELECT count(*) FROM rtree_t_geom").fetchone()[0] == n - 1
+    rng = np.random.default_rng(9)
+    ok = np.isfinite(coords[:, 0])
+    hits = 0
+    for _ in range(20):
+        x0, y0 = 350000 + rng.uniform(0, 1800), 5420000 + rng.uniform(0, 1800)
+        w = rng.uniform(1, 400)
+        box = (x0, x0 + w, y0, y0 + w)
+        got = {r[0] for r in con.execute(
+            "SELECT id FROM rtree_t_geom WHERE maxx >= ? AND minx <= ? AND maxy >= ? AND "
+            "miny <= ?", box)}
+        inside = ok & (coords[:, 0] >= box[0]) & (coords[:, 0] <= box[1]) & \
+            (coords[:, 1] >= box[2]) & (coords[:, 1] <= box[3])
+        want = set((np.flatnonzero(inside) + 1).tolist())
+        assert want <= got                      # float32 boxes round outward only
+        assert len(got - want) <= 0.01 * len(want) + 3
+        # GDAL's bbox filter (which uses the index) gives exactly the brute force
+        gdal = pyogrio.read_dataframe(path, layer="t", bbox=(box[0], box[2], box[1], box[3]),
+                                      fid_as_index=True)
+        assert set(gdal.index) == want
+        hits += len(want)
+    assert hits > 1000
+    # the triggers are back: an insert and a delete through SQL keep the index right
+    trig = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='trigger' "
+                                      "AND tbl_name='t'")}
+    assert {"rtree_t_geom_insert", "rtree_t_geom_delete"} <= trig
+    con.close()
+
+
+def test_rtree_levels_hold_every_box_once_within_its_parent():
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(0, 100, (5000, 2))
+    box = np.column_stack([xy[:, 0], xy[:, 0] + 1, xy[:, 1], xy[:, 1] + 1])
+    levels, root = gpkg_fill.rtree_levels(box, 51)
+    assert len(root) <= 51 and len(levels) == 2
+    order, starts, sb = levels[0]
+    assert sorted(order.tolist()) == list(range(5000))
+    sizes = np.diff(np.r_[starts, len(order)])
+    assert sizes.max() <= 51 and sizes.min() >= 1
+
+
+def test_cancel_rolls_back_and_refusals_write_nothing(tmp_path):
+    cols, coords = sample(50000, "point")
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, "point", cols)
+
+    class Stop(Exception):
+        pass
+
+    def progress(f):
+        if f > 0.3:
+            raise Stop()
+
+    with pytest.raises(Stop):
+        gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, "point", progress)
+    assert pyogrio.read_info(path, layer="t")["features"] == 0
+    con = sqlite3.connect(path)
+    assert con.execute("SELECT count(*) FROM t").fetchone()[0] == 0
+    assert con.execute("SELECT count(*) FROM sqlite_master WHERE type='trigger' AND "
+                       "tbl_name='t'").fetchone()[0] >= 2
+    con.close()
+    with pytest.raises(gpkg_fill.GpkgFillError, match="lacks the columns extra"):
+        gpkg_fill.fill_feature_table(path, "t", dict(cols, extra=cols["dX_mm"]),
+                                     list(cols) + ["extra"], coords, "point")
+    gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, "point")
+    with pytest.raises(gpkg_fill.GpkgFillError, match="not empty"):
+        gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, "point")
+    assert pyogrio.read_info(path, layer="t")["features"] == 50000
+    with pytest.raises(gpkg_fill.GpkgFillError, match="no feature table"):
+        gpkg_fill.feature_table(path, "other")
+    assert gpkg_fill.feature_table(path) == "t"
