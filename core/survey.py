@@ -384,10 +384,10 @@ def build_survey(data, tables, source="", meta=None):
                                      "common_line", "profile", j)
         profiles.append(Profile(pid, tuple(cl)))
     prof_ids = [p.id for p in profiles]
-    for i, pid in enumerate(bm.profile):
+    for pid, where in _groups(bm.profile):
         if pid not in prof_ids:
             raise bt.error(f"profile '{pid}' is not declared in the survey's [[profile]] "
-                           f"list ({', '.join(prof_ids)})", i, "profile")
+                           f"list ({', '.join(prof_ids)})", where[0], "profile")
 
     al_list = data.get("alignment", [])
     if not isinstance(al_list, list):
@@ -437,10 +437,10 @@ def build_survey(data, tables, source="", meta=None):
                              "millimetre", "focal_length_change_mm", "alignment", j)
         alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
     al_index = {a.id: j for j, a in enumerate(alignments)}
-    for i, aid in enumerate(bm.alignment):
+    for aid, where in _groups(bm.alignment):
         if aid and aid not in al_index:
             raise bt.error(f"alignment '{aid}' is not declared in the survey's "
-                           f"[[alignment]] list ({', '.join(al_index)})", i, "alignment")
+                           f"[[alignment]] list ({', '.join(al_index)})", where[0], "alignment")
     for j, a in enumerate(alignments):
         for c in a.controls:
             if bm.alignment[bindex[c]] != a.id:
@@ -469,7 +469,6 @@ def build_survey(data, tables, source="", meta=None):
         ap_r.append(np.full(mine.size, ROLE_BENCHMARK))
     ap_a, ap_b, ap_r = (np.concatenate([np.asarray(x, dtype=np.int64) for x in v])
                         if v else np.zeros(0, np.int64) for v in (ap_a, ap_b, ap_r))
-    g_of = {(int(a), int(b)): g for g, (a, b) in enumerate(zip(ap_a, ap_b))}
 
     # ---- geodetic --------------------------------------------------------
     gt = tables["geodetic"]
@@ -513,12 +512,12 @@ def build_survey(data, tables, source="", meta=None):
     bad = np.flatnonzero(tap.m_along < 0)
     if bad.size:
         raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
-    have_tap = set(t_ids)
-    for g in np.flatnonzero(ap_r == ROLE_BENCHMARK):
-        b = ap_b[g]
-        if ids[b] not in have_tap:
-            raise bt.error(f"benchmark '{ids[b]}' has no along-line shift in {tt.name}",
-                           b, "id")
+    tapped = np.zeros(len(ids), dtype=bool)
+    tapped[t_b] = True
+    untaped = ap_b[(ap_r == ROLE_BENCHMARK) & ~tapped[ap_b]]
+    if untaped.size:
+        b = int(untaped[0])
+        raise bt.error(f"benchmark '{ids[b]}' has no along-line shift in {tt.name}", b, "id")
 
     # ---- parallaxes ------------------------------------------------------
     pt = tables["parallaxes"]
@@ -546,18 +545,28 @@ def build_survey(data, tables, source="", meta=None):
             raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
                            where[0], "pass")
         fwd[where] = upass[val]
-    pair = np.char.add(np.char.add(p_al.astype(str), "\x1f"), p_ids.astype(str)) if n else p_ids
-    for val, where in _groups(pair):
-        aid, bid = val.split("\x1f")
-        if bid not in bindex:
-            raise pt.error(f"benchmark '{bid}' is not in {bt.name}", where[0], "id")
-        key = (al_index[aid], bindex[bid])
-        if key not in g_of:
-            al = alignments[al_index[aid]]
-            raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
-                           f"benchmark of {aid} (station {al.station} is not pointed)",
-                           where[0], "id")
-        g_code[where] = g_of[key]
+    # (alignment, benchmark) of each pointing -> its alignment point, by codes
+    id_uniq, id_code = _factorize(p_ids)
+    b_of = np.empty(len(id_uniq), dtype=np.int64)
+    for u, bid in enumerate(id_uniq):
+        b = bindex.get(bid)
+        if b is None:
+            raise pt.error(f"benchmark '{bid}' is not in {bt.name}",
+                           int(np.argmax(id_code == u)), "id")
+        b_of[u] = b
+    nb = len(ids)
+    g_key = ap_a * nb + ap_b
+    g_sort = np.argsort(g_key, kind="stable")
+    key = a_code * nb + b_of[id_code]
+    pos = np.minimum(np.searchsorted(g_key[g_sort], key), max(len(g_key) - 1, 0))
+    found = g_key[g_sort][pos] == key if len(g_key) else np.zeros(n, bool)
+    if not found.all():
+        i = int(np.argmin(found))
+        aid, bid = alignments[a_code[i]].id, p_ids[i]
+        raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
+                       f"benchmark of {aid} (station {alignments[a_code[i]].station} is not "
+                       "pointed)", i, "id")
+    g_code[:] = g_sort[pos]
     plates = []
     k_code = np.empty(n, dtype=np.int64)
     for j, a in enumerate(alignments):
@@ -592,16 +601,28 @@ def build_survey(data, tables, source="", meta=None):
                   table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
 
 
+def _factorize(values):
+    """(distinct values in order of first appearance, int64 code of each
+    value); one dictionary look-up per value, which beats sorting strings."""
+    values = values.tolist() if isinstance(values, np.ndarray) else values
+    uniq = list(dict.fromkeys(values))
+    index = {v: i for i, v in enumerate(uniq)}
+    codes = np.fromiter(map(index.__getitem__, values), dtype=np.int64, count=len(values))
+    return uniq, codes
+
+
 def _groups(values):
     """(value, indices) for each distinct value, in order of first appearance."""
     if len(values) == 0:
         return []
-    uniq, first, inv = np.unique(values.astype(str), return_index=True, return_inverse=True)
-    order = np.argsort(first)
+    values = values.tolist() if isinstance(values, np.ndarray) else list(values)
+    if not set(map(type, values)) <= {str}:
+        values = list(map(str, values))
+    uniq, inv = _factorize(values)
     sort = np.argsort(inv, kind="stable")
     bounds = np.cumsum(np.bincount(inv, minlength=len(uniq)))
     starts = np.concatenate(([0], bounds[:-1]))
-    return [(str(uniq[u]), sort[starts[u]:bounds[u]]) for u in order]
+    return [(uniq[u], sort[starts[u]:bounds[u]]) for u in range(len(uniq))]
 
 
 def _lookup(table, ids, bindex, bname):
@@ -615,8 +636,12 @@ def _lookup(table, ids, bindex, bname):
 
 def _no_dupes(table, ids, what="duplicate row for benchmark"):
     """{id: record index}; SurveyError at the second occurrence of an id."""
+    values = ids.tolist() if isinstance(ids, np.ndarray) else list(ids)
+    seen = dict(zip(values, range(len(values))))   # the last index of each id
+    if len(seen) == len(values):
+        return seen
     seen = {}
-    for i, v in enumerate(ids):
+    for i, v in enumerate(values):
         if v in seen:
             raise table.error(f"{what} '{v}' (first at row "
                               f"{table.row_numbers[seen[v]]})", i, "id")

@@ -44,6 +44,7 @@ class RawTable:
         self.header = [h.strip() for h in header]
         self._rows = rows
         self._columns = None   # list of per-column lists (from_columns), else None
+        self._arrays = {}      # column index -> numeric ndarray (from_columns)
         self._n = len(rows)
         self.row_numbers = (np.arange(2, len(rows) + 2) if row_numbers is None
                             else np.asarray(row_numbers))
@@ -60,20 +61,30 @@ class RawTable:
 
         ``columns`` is a mapping {name: cells} or a sequence of (name, cells)
         pairs; cells are a list or a 1-D numpy array (a masked array's masked
-        cells become None).  Arrays become lists of Python values
-        (``tolist``), so the typed access gives exactly what
+        cells become None).  Numeric arrays are kept as they are for
+        :meth:`floats` (a clean column is used without a round trip through
+        Python floats); every other access sees them as lists of Python
+        values (``tolist``), so the typed access gives exactly what
         :meth:`from_rows` gives for the same cells, with the same messages.
         """
         pairs = list(columns.items()) if hasattr(columns, "items") else list(columns)
         header = [str(h) for h, _ in pairs]
-        cols = [c.tolist() if hasattr(c, "tolist") else list(c) for _, c in pairs]
-        lengths = {len(c) for c in cols}
+        arrays = {}
+        cols = []
+        for j, (_, c) in enumerate(pairs):
+            if isinstance(c, np.ndarray) and c.ndim == 1 and c.dtype.kind in "fiu":
+                arrays[j] = c
+                cols.append(None)   # made on first use of raw()
+            else:
+                cols.append(c.tolist() if hasattr(c, "tolist") else list(c))
+        lengths = {len(c) for c in cols if c is not None} | {len(a) for a in arrays.values()}
         if len(lengths) > 1:
             raise ValueError(f"columns of different lengths: {sorted(lengths)}")
         n = lengths.pop() if lengths else (0 if row_numbers is None else len(row_numbers))
         table = cls(name, header, [], np.arange(2, n + 2) if row_numbers is None else row_numbers)
         table._rows = None
         table._columns = cols
+        table._arrays = arrays
         table._n = n
         return table
 
@@ -81,6 +92,8 @@ class RawTable:
     def rows(self):
         """The records as lists (built from the columns on first use)."""
         if self._rows is None:
+            for j in list(self._arrays):
+                self.raw(self.header[j])
             self._rows = ([list(r) for r in zip(*self._columns)] if self._columns
                           else [[] for _ in range(self._n)])
         return self._rows
@@ -89,6 +102,7 @@ class RawTable:
     def rows(self, rows):
         self._rows = rows
         self._columns = None
+        self._arrays = {}      # column index -> numeric ndarray (from_columns)
         self._n = len(rows)
 
     def __len__(self):
@@ -111,6 +125,12 @@ class RawTable:
     def raw(self, column):
         j = self._index[column]
         if self._columns is not None:
+            if self._columns[j] is None:
+                a = self._arrays[j]
+                cells = np.ma.getdata(a).tolist()
+                for i in np.flatnonzero(np.ma.getmaskarray(a)).tolist():
+                    cells[i] = None
+                self._columns[j] = cells
             return list(self._columns[j])
         try:
             return [r[j] for r in self.rows]
@@ -124,14 +144,18 @@ class RawTable:
                 self.require(column)
             return np.array([""] * self._n, dtype=object)
         vals = self.raw(column)
-        if all(type(v) is str for v in vals):
-            # fast path: a column of str converts and strips in one call
-            arr = np.char.strip(np.array(vals, dtype=str)) if vals else np.array([], str)
-            empty = arr == ""
-            if required and empty.any():
+        kinds = set(map(type, vals))
+        if kinds <= {str, type(None)}:
+            # fast path: a column of str and empty cells (str.strip beats numpy's loops)
+            if type(None) in kinds:
+                vals = ["" if v is None else v for v in vals]
+            stripped = list(map(str.strip, vals))
+            if required and "" in stripped:
                 raise self.error("expected a value, found an empty cell",
-                                 int(np.flatnonzero(empty)[0]), column)
-            return arr.astype(object)
+                                 stripped.index(""), column)
+            arr = np.empty(len(stripped), dtype=object)
+            arr[:] = stripped
+            return arr
         out = []
         for i, v in enumerate(vals):
             if _blank(v):
@@ -151,6 +175,11 @@ class RawTable:
             if required:
                 self.require(column)
             return np.full(self._n, np.nan)
+        a = self._arrays.get(self._index[column])
+        if a is not None and not np.ma.getmaskarray(a).any():
+            out = np.ma.getdata(a).astype(np.float64)   # a copy: the table stays as read
+            if np.isfinite(out).all():
+                return out
         vals = self.raw(column)
         try:  # fast path: a clean column converts in one call
             out = np.array(vals, dtype=np.float64)

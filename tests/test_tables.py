@@ -137,3 +137,30 @@ def test_raw_is_a_copy():
     t = RawTable.from_columns("t", {"a": ["x", "y"]})
     t.raw("a").append("z")
     assert t.raw("a") == ["x", "y"] and len(t) == 2
+
+
+@pytest.mark.parametrize("array,call", [
+    (np.ma.masked_array([1.0, 2.0, 3.0], mask=[False, True, False]), lambda t: t.floats("v")),
+    (np.array([1.0, np.nan, 3.0]), lambda t: t.floats("v")),
+    (np.array([1.0, np.inf, 3.0]), lambda t: t.floats("v")),
+    (np.array([1.0, 2.5, 3.0]), lambda t: t.ints("v")),
+    (np.ma.masked_array([1, 2, 3], mask=[False, False, True]), lambda t: t.ints("v")),
+])
+def test_numpy_columns_give_the_messages_of_their_cells(array, call):
+    """Numeric arrays kept as arrays (the bulk path) fail like their cells."""
+    cells = [None if m else v for v, m in zip(np.ma.getdata(array).tolist(),
+                                               np.ma.getmaskarray(array).tolist())]
+    ref = RawTable.from_rows("t.csv", ["v"], [[c] for c in cells], [2, 5, 6])
+    arr = RawTable.from_columns("t.csv", {"v": array}, [2, 5, 6])
+    a, b = _outcome(lambda: call(arr)), _outcome(lambda: call(ref))
+    assert a == b and a[0] == "error"
+
+
+def test_numpy_float_column_is_used_as_is_and_copied():
+    x = np.array([1.0, 2.0, 3.5])
+    t = RawTable.from_columns("t", {"x": x, "k": np.array([1, 2, 3])})
+    f = t.floats("x")
+    f[0] = 99.0
+    assert t.floats("x").tolist() == [1.0, 2.0, 3.5] and x[0] == 1.0
+    _same(t.ints("k"), np.array([1, 2, 3]))
+    assert t.rows == [[1.0, 1], [2.0, 2], [3.5, 3]]
