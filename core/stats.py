@@ -1061,7 +1061,14 @@ def noncentrality(p, alpha=0.05, beta=0.20, dof=np.inf):
     """
     if all(np.ndim(v) == 0 for v in (p, alpha, beta, dof)):
         return _noncentrality_scalar(float(p), float(alpha), float(beta), float(dof))
-    return _noncentrality(p, alpha, beta, dof)
+    # arrays (e.g. one dof per benchmark) hold few distinct designs: solve each once
+    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (p, alpha, beta, dof)))
+    shape = args[0].shape
+    flat = np.stack([a.ravel() for a in args], axis=1)
+    if flat.shape[0] == 0:
+        return np.zeros(shape)
+    uniq, inv = np.unique(flat, axis=0, return_inverse=True)
+    return _noncentrality(*uniq.T)[np.asarray(inv).ravel()].reshape(shape)
 
 
 @functools.lru_cache(maxsize=64)
