@@ -2,6 +2,7 @@
 
 import re
 
+import numpy as np
 from qgis.core import (
     QgsProcessing,
     QgsProcessingException,
@@ -18,6 +19,7 @@ from .common import (
     Canceled,
     ProfileShiftAlgorithm,
     bulk_layer,
+    bulk_work,
     check_projected_metres,
     crs_label,
     progress_callback,
@@ -223,6 +225,7 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
         survey = core_survey.build_survey(meta, tables, source=meta["name"])
         return survey, crs
 
+    @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         try:
             feedback.setProgress(0)
@@ -238,7 +241,10 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
 def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=None):
     """Grid scale from QGIS, the core's reduction, the result layers."""
     k, add_lineage = survey_grid_scale(survey, crs, context)
-    feedback.pushInfo("grid scale factor per alignment: %s" % (k,))
+    ks = np.atleast_1d(np.asarray(k, float))
+    feedback.pushInfo("grid scale factor per alignment: %s" % (
+        ", ".join("%.9f" % v for v in ks) if ks.size <= 10 else
+        "%.9f to %.9f (%d alignments)" % (ks.min(), ks.max(), ks.size)))
     if feedback.isCanceled():
         raise Canceled()
     results = reduction.reduce_survey(survey, method=method, grid_scale=k,

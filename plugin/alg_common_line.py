@@ -23,6 +23,7 @@ from .common import (
     CHUNK,
     Canceled,
     ProfileShiftAlgorithm,
+    bulk_work,
     check_fields,
     check_projected_metres,
     column_values,
@@ -138,6 +139,7 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
                 break
         return out
 
+    @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         try:
             return self._process(parameters, context, feedback)

@@ -26,6 +26,7 @@ from .common import (
     Canceled,
     ProfileShiftAlgorithm,
     _clean_column,
+    bulk_work,
     check_fields,
     check_projected_metres,
     column_values,
@@ -135,6 +136,7 @@ size, mm), major_azimuth_deg.</p>
         self.addOutput(QgsProcessingOutputNumber(self.EXAGGERATION_USED,
                                                  self.tr("Exaggeration used")))
 
+    @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         try:
             return self._process(parameters, context, feedback)

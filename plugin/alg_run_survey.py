@@ -10,7 +10,7 @@ from qgis.core import (
 from ..core import survey as core_survey
 from ..core.errors import SurveyError
 from .alg_benchmark_shifts import reduce_and_write
-from .common import Canceled, ProfileShiftAlgorithm, check_projected_metres
+from .common import Canceled, ProfileShiftAlgorithm, bulk_work, check_projected_metres
 from .result_layers import HELP_OUTPUTS, add_output_parameters
 
 METHOD_CHOICES = ("as in the survey file", "rigorous", "paper")
@@ -47,6 +47,7 @@ clockwise from grid north, degrees.</p>
             self.METHOD, self.tr("Method"), list(METHOD_CHOICES), False, 0))
         add_output_parameters(self)
 
+    @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         choice = self.parameterAsEnum(parameters, self.METHOD, context)

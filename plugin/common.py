@@ -5,7 +5,10 @@ No numbers are computed here beyond unit conversions of QGIS's answers: the
 formulas live in ``..core`` (frames, layers, gridscale, reduction).
 """
 
+import functools
+import gc
 import os
+import weakref
 
 import numpy as np
 from qgis.core import (
@@ -29,7 +32,7 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QCoreApplication, QVariant
 from qgis.PyQt.QtGui import QIcon
 
-from ..core import gridscale
+from ..core import gpkg_fill, gridscale
 from ..core.errors import SurveyError
 from ..core.tables import RawTable
 
@@ -37,6 +40,25 @@ PLUGIN_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ICON_PATH = os.path.join(PLUGIN_DIR, "resources", "icon.svg")
 STYLE_DIR = os.path.join(PLUGIN_DIR, "core", "data", "styles")
 CHUNK = 5000
+
+
+def bulk_work(method):
+    """Decorator of a ``processAlgorithm``: Python's cyclic garbage collector
+    is paused while a survey's columns and cells are handled (they hold no
+    reference cycles; on 10^5 benchmarks the collector's passes over those
+    millions of objects cost about a tenth of the run), then restored."""
+
+    @functools.wraps(method)
+    def run(*args, **kwargs):
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            if was_enabled:
+                gc.enable()
+
+    return run
 
 
 class Canceled(Exception):
@@ -157,6 +179,18 @@ class Sinks:
     def get(self, key):
         return self.sinks.get(key)
 
+    def release(self, key):
+        """Close one sink (its file is complete on disk afterwards)."""
+        sink = self.sinks.pop(key)
+        try:
+            sink.flushBuffer()
+        except Exception:  # noqa: BLE001
+            pass
+        alive = weakref.ref(sink)
+        del sink
+        if alive() is not None:   # held by a cycle: collect it, so GDAL closes the file
+            gc.collect()
+
     def close(self):
         for key in list(self.sinks):
             sink = self.sinks.pop(key)
@@ -173,7 +207,6 @@ class Sinks:
         for dest in self.dest.values():
             if store.mapLayer(dest) is not None:
                 store.removeMapLayer(dest)
-        import gc
         gc.collect()
         for path in set(self.new_files):
             for p in (path, path + "-wal", path + "-shm", path + "-journal"):
@@ -391,7 +424,8 @@ def _ogr_columns(layer, fields, feedback):
         count = layer.featureCount()
         if count >= 0 and count != len(fids):
             return None
-        cols = [[v for p in ps for v in p] if len(ps) != 1 else ps[0] for ps in pieces]
+        cols = [ps[0] if len(ps) == 1 else np.ma.concatenate(ps)
+                if isinstance(ps[0], np.ndarray) else [v for p in ps for v in p] for ps in pieces]
         return cols, fids
     except Canceled:
         raise
@@ -400,7 +434,8 @@ def _ogr_columns(layer, fields, feedback):
 
 
 def _cells(a, text):
-    """Python cells of one Arrow column (masked -> None; text decoded as UTF-8)."""
+    """Cells of one Arrow column: text as a list of str (masked -> None,
+    decoded as UTF-8), numbers as a masked array."""
     mask = np.ma.getmaskarray(a)
     data = np.ma.getdata(a)
     if text:
@@ -410,7 +445,8 @@ def _cells(a, text):
             out = [v if isinstance(v, str) else bytes(v).decode("utf-8", "replace")
                    for v in data.tolist()]
     else:
-        out = data.tolist()
+        # numbers stay an array (masked: empty cells), see RawTable.from_columns
+        return np.ma.array(data, mask=mask, copy=False)
     if mask.any():
         for i in np.flatnonzero(mask).tolist():
             out[i] = None
@@ -522,17 +558,7 @@ def fields_for(columns, names=None):
 
 def column_values(a):
     """A Python list for feature attributes (NaN -> None)."""
-    a = np.asarray(a)
-    if a.dtype.kind == "f":
-        bad = ~np.isfinite(a)
-        if bad.any():
-            out = a.astype(object)
-            out[bad] = None
-            return out.tolist()
-        return a.tolist()
-    if a.dtype.kind in "iub":
-        return a.tolist()
-    return [None if v is None else str(v) for v in a.tolist()]
+    return gpkg_fill.sql_values(a)
 
 
 def attribute_rows(columns, names):
@@ -543,23 +569,8 @@ def attribute_rows(columns, names):
 def _wkb_buffer(coords, kind):
     """WKB of n points ([n, 2]), lines or single-ring polygons ([n, m, 2]),
     packed with numpy in one go: (bytes, size of one geometry)."""
-    coords = np.ascontiguousarray(coords, dtype="<f8")
-    n = coords.shape[0]
-    if kind == "point":
-        dt = np.dtype([("bo", "u1"), ("t", "<u4"), ("xy", "<f8", (2,))])
-    else:
-        m = coords.shape[1]
-        head = [("bo", "u1"), ("t", "<u4")] + ([("r", "<u4")] if kind == "polygon" else [])
-        dt = np.dtype(head + [("n", "<u4"), ("xy", "<f8", (m, 2))])
-    arr = np.zeros(n, dtype=dt)
-    arr["bo"] = 1
-    arr["t"] = {"point": 1, "line": 2, "polygon": 3}[kind]
-    if kind == "polygon":
-        arr["r"] = 1
-    if kind != "point":
-        arr["n"] = coords.shape[1]
-    arr["xy"] = coords.reshape((n,) + dt["xy"].shape)
-    return arr.tobytes(), dt.itemsize
+    arr = gpkg_fill.wkb_records(coords, kind)
+    return arr.tobytes(), arr.dtype.itemsize
 
 
 class WkbGeometries:
@@ -620,11 +631,88 @@ def write_features(sink, fields, rows, geoms, feedback, lo, hi):
             if geoms is not None:
                 f.setGeometry(geoms[i])
             append(f)
-        if not sink.addFeatures(feats, QgsFeatureSink.FastInsert):
+        ok = sink.addFeatures(feats, QgsFeatureSink.FastInsert)
+        if not (ok[0] if isinstance(ok, tuple) else ok):   # providers answer (ok, features)
             raise QgsProcessingException("could not write features: " + str(
                 sink.lastError() if hasattr(sink, "lastError") else ""))
         if feedback is not None and n:
             feedback.setProgress(lo + (hi - lo) * stop / n)
+
+
+def gpkg_destination(dest):
+    """(path, layer name or None) when a sink's destination is a GeoPackage
+    file on disk, else None."""
+    if not isinstance(dest, str):
+        return None
+    parts = dest.split("|")
+    path = parts[0]
+    if not path.lower().endswith(".gpkg") or not os.path.isfile(path):
+        return None
+    layer = None
+    for p in parts[1:]:
+        k, _, v = p.partition("=")
+        if k.strip().lower() != "layername":
+            return None   # a subset string or another option: QGIS writes it
+        layer = v
+    return path, layer
+
+
+def write_layer(sinks, key, fields, columns, names, coords, kind, feedback, lo, hi):
+    """Write one output layer: core columns ``names`` and coordinates
+    ``coords`` ('point' [n, 2], 'line'/'polygon' [n, m, 2]).
+
+    A GeoPackage file destination is filled in bulk by
+    :func:`..core.gpkg_fill.fill_feature_table` once QGIS has created it (same
+    table, CRS, fields and spatial index as its own sink writes); any other
+    destination (memory layer, shapefile, ...) gets features through the sink.
+    Progress in [lo, hi]; raises :class:`Canceled`.
+    """
+    if key not in sinks:
+        return
+    target = gpkg_destination(sinks.dest[key])
+    if target is None:
+        write_features(sinks.get(key), fields, column_rows(columns, names),
+                       WkbGeometries(coords, kind), feedback, lo, hi)
+        return
+    sinks.release(key)
+    try:
+        table = gpkg_fill.feature_table(*target)
+        gpkg_fill.fill_feature_table(target[0], table, columns, names, coords, kind,
+                                     progress_callback(feedback, lo, hi))
+    except gpkg_fill.GpkgFillError as e:
+        if feedback is not None:
+            feedback.pushDebugInfo("bulk GeoPackage insert not possible (%s): writing "
+                                   "feature by feature" % e)
+        write_through_provider(sinks.dest[key], fields, columns, names, coords, kind,
+                               feedback, lo, hi)
+
+
+def write_through_provider(dest, fields, columns, names, coords, kind, feedback, lo, hi):
+    """Add the features to the existing layer ``dest`` through its data
+    provider (the fallback of :func:`write_layer`)."""
+    layer = QgsVectorLayer(dest, "output", "ogr")
+    if not layer.isValid():
+        raise QgsProcessingException("could not open the output %s" % dest)
+    lf = layer.fields()
+    where = [lf.indexOf(f.name()) for f in fields]
+    if min(where, default=0) < 0:
+        raise QgsProcessingException("the output %s lacks the field %s" % (
+            dest, fields[where.index(-1)].name()))
+    rows = column_rows(columns, names)
+    width = lf.count()
+
+    def mapped(start, stop):
+        out = []
+        for r in rows(start, stop):
+            a = [None] * width
+            for j, v in zip(where, r):
+                a[j] = v
+            out.append(a)
+        return out
+
+    write_features(layer.dataProvider(), lf, mapped, WkbGeometries(coords, kind), feedback,
+                   lo, hi)
+    del layer
 
 
 def column_rows(columns, names):

@@ -16,8 +16,7 @@ from qgis.PyQt.QtXml import QDomDocument
 
 from ..core import gpkg as core_layers
 from ..core import styles as core_styles
-from .common import (Canceled, StylePostProcessor, WkbGeometries, column_rows, fields_for,
-                     write_features)
+from .common import Canceled, StylePostProcessor, fields_for, write_layer
 
 EXAGGERATION = "EXAGGERATION"
 CONFIDENCE = "CONFIDENCE"
@@ -123,11 +122,9 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
             if key not in sinks:
                 continue
             n = len(coords)
-            rows = column_rows(cols, order)
-            geoms = WkbGeometries(coords, kind)
             a = lo + (hi - lo) * done / total
             b = lo + (hi - lo) * (done + n) / total
-            write_features(sinks.get(key), fields, rows, geoms, feedback, a, b)
+            write_layer(sinks, key, fields, cols, order, coords, kind, feedback, a, b)
             done += n
             dest = sinks.dest[key]
             if context.willLoadLayerOnCompletion(dest):
