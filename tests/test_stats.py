@@ -146,6 +146,16 @@ def test_noncentrality_power_definition():
         lam = S.noncentrality(p, a, b, dof)
         crit = S.f_ppf(1 - a, p, dof)
         assert abs(float(S.ncf_cdf(crit, p, dof, lam)) - b) < 1e-10
+    # an array of designs (as per benchmark) gives each design's own value
+    p = np.array([[1, 2], [3, 2]])
+    dof = np.array([[np.inf, np.inf], [20.0, 7.0]])
+    arr = S.noncentrality(p, 0.05, 0.2, dof)
+    assert arr.shape == (2, 2)
+    for i in range(2):
+        for j in range(2):
+            one = float(S._noncentrality(p[i, j], 0.05, 0.2, dof[i, j])[()])
+            assert abs(arr[i, j] - one) <= 1e-12 * one   # the bisection stops at 1e-13
+    assert arr[0, 1] != arr[1, 1]
     # p = 1, known variance: power = Phi(sqrt(l) - c) + Phi(-sqrt(l) - c)
     lam = float(S.noncentrality(1, 0.05, 0.2))
     c = float(S.norm_ppf(0.975))
