@@ -12,6 +12,10 @@ benchmarks), 2 plates x forward/backward pointings (399 600 parallax rows),
 geodetic shifts of stations and targets, taped along-line shifts.  The inputs
 are GeoPackage layers; the shifts algorithm writes the benchmarks and vectors
 layers (the compared geometrybyexpression run writes one line layer).
+
+Each algorithm is first called once (the first call in a QGIS session pays for
+imports, caches and GDAL's driver set-up; that ratio is printed too), then
+``--rounds`` alternating rounds are timed and the median ratio is the figure.
 """
 
 import argparse
@@ -129,6 +133,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--alignments", type=int, default=100)
     ap.add_argument("--per", type=int, default=998, help="photographed benchmarks per alignment")
+    ap.add_argument("--rounds", type=int, default=3, help="timed rounds after the first calls")
     ap.add_argument("--all-layers", action="store_true",
                     help="also write ellipses, alignments and profiles")
     args = ap.parse_args(argv)
@@ -160,40 +165,56 @@ def main(argv=None):
             params.update(ELLIPSES=str(tmp / "out_ellipses.gpkg"),
                           ALIGNMENTS=str(tmp / "out_alignments.gpkg"),
                           PROFILES=str(tmp / "out_profiles.gpkg"))
-        t0 = time.perf_counter()
         if os.environ.get("PROFILESHIFT_PROFILE"):
             import cProfile
             import pstats
             prof = cProfile.Profile()
-            prof.runcall(processing.run, "profileshift:benchmarkshifts", dict(params,
-                         OUTPUT=str(tmp / "p1.gpkg"), VECTORS=str(tmp / "p2.gpkg")))
-            pstats.Stats(prof).sort_stats("cumtime").print_stats(30)
-            t0 = time.perf_counter()
-        processing.run("profileshift:benchmarkshifts", params)
-        t_shifts = time.perf_counter() - t0
-        # the same number of features as native: the benchmarks layer alone (no vectors)
-        t0 = time.perf_counter()
-        processing.run("profileshift:benchmarkshifts", dict(
-            params, OUTPUT=str(tmp / "only_benchmarks.gpkg"), VECTORS=None))
-        t_one = time.perf_counter() - t0
-        n_out = QgsVectorLayer(str(tmp / "out_vectors.gpkg"), "v", "ogr").featureCount()
-        t0 = time.perf_counter()
-        processing.run("native:geometrybyexpression", {
+            prof.runcall(processing.run, "profileshift:benchmarkshifts", dict(
+                params, OUTPUT=str(tmp / "p1.gpkg"), VECTORS=str(tmp / "p2.gpkg")))
+            pstats.Stats(prof).sort_stats(os.environ.get("PROFILESHIFT_PROFILE_SORT",
+                                                         "cumtime")).print_stats(30)
+        native_params = {
             "INPUT": data["benchmarks"], "OUTPUT_GEOMETRY": 1, "WITH_Z": False, "WITH_M": False,
             "EXPRESSION": "make_line($geometry, translate($geometry, 0.1, 0.1))",
-            "OUTPUT": str(tmp / "out_lines.gpkg")})
-        t_native = time.perf_counter() - t0
-        n_native = QgsVectorLayer(str(tmp / "out_lines.gpkg"), "l", "ogr").featureCount()
-        print("profileshift:benchmarkshifts  %7.2f s  (%d benchmark points + %d vectors%s)" % (
-            t_shifts, data["n"], n_out, ", + ellipses, alignments, profiles" if args.all_layers
-            else ""))
-        print("native:geometrybyexpression   %7.2f s  (%d lines)" % (t_native, n_native))
-        print("profileshift:benchmarkshifts  %7.2f s  (%d benchmark points only, %d fields)" % (
-            t_one, data["n"], QgsVectorLayer(str(tmp / "only_benchmarks.gpkg"), "b",
-                                             "ogr").fields().count()))
-        print("ratio %.2f (goal <= 1.5), all outputs" % (t_shifts / t_native))
+            "OUTPUT": "lines.gpkg"}
+        runs = [0]
+
+        def timed(alg, p):
+            """Seconds of one processing.run, to fresh GeoPackages."""
+            runs[0] += 1
+            p = dict(p)
+            for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
+                if p.get(key):
+                    p[key] = str(tmp / ("run%d_%s.gpkg" % (runs[0], key.lower())))
+            t0 = time.perf_counter()
+            out = processing.run(alg, p)
+            return time.perf_counter() - t0, out
+
+        # The first call of each in this QGIS session (imports, caches, GDAL's
+        # drivers), then alternating rounds: the goal is judged on the rounds.
+        cold_ours, out = timed("profileshift:benchmarkshifts", params)
+        cold_native, nat = timed("native:geometrybyexpression", native_params)
+        n_out = QgsVectorLayer(out["VECTORS"], "v", "ogr").featureCount()
+        n_native = QgsVectorLayer(nat["OUTPUT"], "l", "ogr").featureCount()
+        n_fields = QgsVectorLayer(out["OUTPUT"], "b", "ogr").fields().count()
+        print("features: %d benchmark points (%d fields) + %d vectors%s; native: %d lines" % (
+            data["n"], n_fields, n_out, ", + ellipses, alignments, profiles" if args.all_layers
+            else "", n_native))
+        print("first call in the session: shifts %.2f s, native %.2f s, ratio %.2f" % (
+            cold_ours, cold_native, cold_ours / cold_native))
+        all_r, one_r = [], []
+        for r in range(args.rounds):
+            t_all = timed("profileshift:benchmarkshifts", params)[0]
+            t_nat = timed("native:geometrybyexpression", native_params)[0]
+            t_one = timed("profileshift:benchmarkshifts", dict(params, VECTORS=None))[0]
+            all_r.append(t_all / t_nat)
+            one_r.append(t_one / t_nat)
+            print("round %d: shifts %.2f s (benchmarks layer only %.2f s), native %.2f s; "
+                  "ratios %.2f and %.2f" % (r + 1, t_all, t_one, t_nat, all_r[-1], one_r[-1]))
+        print("ratio %.2f (median of %d rounds; goal <= 1.5), all outputs"
+              % (float(np.median(all_r)), len(all_r)))
         print("ratio %.2f, the same number of features as native (benchmarks layer only)"
-              % (t_one / t_native))
+              % float(np.median(one_r)))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         plugin.unload()
