@@ -8,6 +8,7 @@ formulas live in ``..core`` (frames, layers, gridscale, reduction).
 import functools
 import gc
 import os
+import sqlite3
 import weakref
 
 import numpy as np
@@ -679,6 +680,8 @@ def write_layer(sinks, key, fields, columns, names, coords, kind, feedback, lo, 
         table = gpkg_fill.feature_table(*target)
         gpkg_fill.fill_feature_table(target[0], table, columns, names, coords, kind,
                                      progress_callback(feedback, lo, hi))
+    except sqlite3.Error as e:   # e.g. a full disk: the transaction is rolled back
+        raise QgsProcessingException("could not write %s: %s" % (target[0], e)) from None
     except gpkg_fill.GpkgFillError as e:
         if feedback is not None:
             feedback.pushDebugInfo("bulk GeoPackage insert not possible (%s): writing "
