@@ -228,7 +228,8 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
         if evaluate:
             specs.append((self.CONTROLS, _fields(CONTROL_FIELDS), QgsWkbTypes.Point, crs, None))
         sinks = self.open_sinks(parameters, context, specs)
-        try:
+
+        def write():
             for key, cols, xy, names in ((self.OUTPUT, pts, pxy, POINT_FIELDS),
                                          (self.CONTROLS, ctl, cxy, CONTROL_FIELDS)):
                 if key not in sinks:
@@ -238,9 +239,5 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
                 write_features(sinks.get(key), _fields(names), attribute_rows(arrays, names),
                                geometries(np.asarray(xy, float).reshape(-1, 2), "point"),
                                None, 100, 100)
-        except Canceled:
-            sinks.discard()
-            raise
-        out = sinks.results()
-        sinks.close()
-        return out
+
+        return sinks.finish(write)

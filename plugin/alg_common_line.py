@@ -2,8 +2,6 @@
 
 import numpy as np
 from qgis.core import (
-    QgsFeature,
-    QgsFeatureRequest,
     QgsField,
     QgsFields,
     QgsGeometry,
@@ -243,12 +241,6 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
                                                        src.sourceCrs(),
                                                        "benchmarks" if fields.indexOf("role") >= 0
                                                        else None)])
-        try:
-            write_features(sinks.get(self.OUTPUT), fields, out_rows,
-                           [f.geometry() for f in feats], feedback, 40, 100)
-        except Canceled:
-            sinks.discard()
-            raise
-        out = sinks.results()
-        sinks.close()
-        return out
+        return sinks.finish(lambda: write_features(sinks.get(self.OUTPUT), fields, out_rows,
+                                                   [f.geometry() for f in feats], feedback, 40,
+                                                   100))

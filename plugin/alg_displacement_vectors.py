@@ -257,17 +257,15 @@ size, mm), major_azimuth_deg.</p>
             specs.append((self.ELLIPSES, efields, QgsWkbTypes.Polygon, crs, "ellipses"))
         feedback.setProgress(40)
         sinks = self.open_sinks(parameters, context, specs)
-        try:
+
+        def write():
             write_features(sinks.get(self.VECTORS), vfields, vrows, geometries(lines, "line"),
                            feedback, 40, 75 if ell else 100)
             if ell is not None and self.ELLIPSES in sinks:
                 write_features(sinks.get(self.ELLIPSES), ell[0], ell[1],
                                geometries(ell[2], "polygon"), feedback, 75, 100)
-        except Canceled:
-            sinks.discard()
-            raise
-        out = sinks.results()
-        sinks.close()
+
+        out = sinks.finish(write)
         out[self.EXAGGERATION_USED] = x
         return out
 

@@ -10,8 +10,6 @@ import math
 import numpy as np
 from qgis.core import (
     QgsCoordinateReferenceSystem,
-    QgsFeature,
-    QgsFeatureSink,
     QgsField,
     QgsFields,
     QgsGeometry,
@@ -32,7 +30,6 @@ from qgis.PyQt.QtCore import QVariant
 from ..core import stereo
 from ..core.errors import SurveyError
 from .common import (
-    CHUNK,
     Canceled,
     ProfileShiftAlgorithm,
     check_fields,
@@ -41,6 +38,7 @@ from .common import (
     qgis_factors,
     source_name,
     table_from_source,
+    write_features,
 )
 
 METHODS = ("midpoint", "left")
@@ -302,23 +300,7 @@ of the base frame, with no CRS.</li>
             out_crs = crs if crs.isValid() else QgsCoordinateReferenceSystem()
         sinks = self.open_sinks(parameters, context,
                                 [(self.OUTPUT, fields, QgsWkbTypes.PointZ, out_crs, None)])
-        sink = sinks.get(self.OUTPUT)
-        try:
-            for start in range(0, n, CHUNK):
-                if feedback.isCanceled():
-                    raise Canceled()
-                feats = []
-                for i in range(start, min(n, start + CHUNK)):
-                    f = QgsFeature(fields)
-                    f.setAttributes([v[i] for v in values])
-                    f.setGeometry(QgsGeometry(QgsPoint(*map(float, xyz[i]))))
-                    feats.append(f)
-                if sink is not None and not sink.addFeatures(feats, QgsFeatureSink.FastInsert):
-                    raise QgsProcessingException("could not write features")
-                feedback.setProgress(50 + 50 * min(n, start + CHUNK) / max(n, 1))
-        except Canceled:
-            sinks.discard()
-            raise
-        out = sinks.results()
-        sinks.close()
-        return out
+        rows = [list(r) for r in zip(*values)] if values else [[] for _ in range(n)]
+        points = [QgsGeometry(QgsPoint(*map(float, p))) for p in xyz]
+        return sinks.finish(lambda: write_features(sinks.get(self.OUTPUT), fields, rows, points,
+                                                   feedback, 50, 100))

@@ -221,6 +221,18 @@ class Sinks:
     def results(self):
         return dict(self.dest)
 
+    def finish(self, write):
+        """Run ``write()``; on :class:`Canceled` discard everything written and
+        re-raise, else close the sinks and return the outputs dict."""
+        try:
+            write()
+        except Canceled:
+            self.discard()
+            raise
+        out = self.results()
+        self.close()
+        return out
+
 
 def progress_callback(feedback, lo, hi):
     """callable(fraction) for the core: sets progress in [lo, hi] and raises
@@ -715,7 +727,6 @@ def write_through_provider(dest, fields, columns, names, coords, kind, feedback,
 
     write_features(layer.dataProvider(), lf, mapped, WkbGeometries(coords, kind), feedback,
                    lo, hi)
-    del layer
 
 
 def column_rows(columns, names):

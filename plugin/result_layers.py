@@ -110,15 +110,16 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
         cols, coords = tables[name]
         order = list(cols)
         fields = fields_for(cols, order)
-        data[key] = (fields, cols, order, coords, kind)
+        data[key] = (fields, cols, order, coords, kind, name)
         specs.append((key, fields, wkb, crs, None))
     if feedback.isCanceled():
         raise Canceled()
     sinks = alg.open_sinks(parameters, context, specs)
-    try:
-        total = sum(len(d[1][d[2][0]]) if d[2] else 0 for d in data.values()) or 1
+
+    def write():
+        total = sum(len(d[3]) for d in data.values()) or 1
         done = 0
-        for key, (fields, cols, order, coords, kind) in data.items():
+        for key, (fields, cols, order, coords, kind, name) in data.items():
             if key not in sinks:
                 continue
             n = len(coords)
@@ -128,17 +129,12 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
             done += n
             dest = sinks.dest[key]
             if context.willLoadLayerOnCompletion(dest):
-                name = dict((o[0], o[1]) for o in OUTPUTS)[key]
                 values = cols.get("d_horizontal_mm") if name == "vectors" else None
-                text = core_styles.qml(name, values)
                 details = context.layerToLoadOnCompletionDetails(dest)
-                details.setPostProcessor(FittedStyle.create(text))
+                details.setPostProcessor(FittedStyle.create(core_styles.qml(name, values)))
         if feedback.isCanceled():
             raise Canceled()
-    except Canceled:
-        sinks.discard()
-        raise
-    out = sinks.results()
-    sinks.close()
+
+    out = sinks.finish(write)
     out[EXAGGERATION_USED] = tables["exaggeration"]
     return out
