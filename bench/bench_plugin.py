@@ -118,7 +118,6 @@ def make_survey(folder, A, per=98, seed=1):
     par = _layer(folder / "parallaxes.gpkg", "parallaxes", ["alignment", "plate", "id", "pass",
                                                             "px_mm", "pz_mm"],
                  [pa, pp, pi, ps, px, pz], {"plate": QVariant.Int, "px_mm": D, "pz_mm": D})
-    from qgis.core import QgsVectorLayer
     rows = [["A%d" % a, "P%d" % (a // 100), st[a], tg[a], "", 1.5, 0.0, 0.0] for a in range(A)]
     keys = ["id", "profile", "station", "target", "controls", "instrument_height_m",
             "instrument_height_change_mm", "focal_length_change_mm"]

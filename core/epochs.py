@@ -334,7 +334,6 @@ def build_epoch_survey(data, tables, source="", meta=None):
 
     base_meta = meta
     pairs = []
-    f0 = None
     for cur_i, cur in enumerate(later):
         prev = order[cur_i]
         cands = [(ref, "direct")]
@@ -381,7 +380,6 @@ def build_epoch_survey(data, tables, source="", meta=None):
                 raise _with_pair(e, label) from None
             s.table_names = {k: t.name for k, t in tabs.items()}
             pairs.append(Pair(r, cur, kind, s))
-            f0 = s.focal_length_mm
     if not pairs:
         raise meta.error("no epoch has data: give geodetic rows or pointings with an epoch "
                          "column", None, label="epoch")
@@ -761,7 +759,7 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
     done = 0
 
     def run(p, moved=None):
-        nonlocal first, role, align, chain, done
+        nonlocal first, chain, done
         s = p.survey if moved is None else _moved(p.survey, *moved)
         k = grid_scale(s) if callable(grid_scale) else grid_scale
         try:

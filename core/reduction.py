@@ -597,7 +597,6 @@ def _basis(x, z, zO_raw, f):
 
 def _linear_forward(geo, g, a, x0, z0, zO_raw0):
     """Coefficients of the linearised model for points g: returns dict of [n,1] arrays."""
-    f = geo.f
     S, O = geo.S[a], geo.O[a]
     Y = geo.Y[g][:, None]
     y0 = geo.O0[a, 1][:, None]
@@ -661,7 +660,6 @@ def _displacement_paper(geo, gb, a_b, x0, z0, dx, dz, kappa, omega, zO_raw0):
     K, W = kappa[a_b], omega[a_b]
     dxc = dxf - (bxk * K + bxo * W)
     dzc = dzf - (bzk * K + bzo * W)
-    S = geo.S[a_b]
     dX = (c["SX"] * (1 - c["k"]) + c["k"] * c["OX"] + c["yi_"] * dxc / f
           + x0 * (c["dYi"] - c["SY"]) / f)
     dZ = (c["ZC"] * (1 - c["k"]) + c["k"] * c["OZ"] + c["yi_"] * dzc / f

@@ -604,7 +604,7 @@ def iwst(d, Q, G, tol, zero, max_iter=20):
     """
     d = np.asarray(d, dtype=float)
     Q = np.asarray(Q, dtype=float)
-    cur, qcur = s_transformation(d, Q, G)
+    cur = s_transformation(d, Q, G)[0]
     it = 0
     while True:
         a = np.abs(cur)
@@ -613,4 +613,4 @@ def iwst(d, Q, G, tol, zero, max_iter=20):
         it += 1
         if np.all(np.abs(new - cur) < tol) or it >= max_iter:
             return new, qnew, w, it
-        cur, qcur = new, qnew
+        cur = new

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SurveyError
-from .tables import RawTable, read_csv_table
+from .tables import read_csv_table
 
 __all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
            "ROLE_TARGET", "ROLE_CONTROL", "ROLE_BENCHMARK", "FORMATS"]

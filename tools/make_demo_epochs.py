@@ -112,7 +112,6 @@ def build(out_dir: Path = OUT_DIR, truth_csv: Path = TRUTH_CSV) -> list:
     rng = np.random.default_rng(SEED)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fac = factors()
     rows = {"geodetic": [], "taping": [], "parallaxes": []}
     headers = {}
     truth_rows = []
