@@ -83,7 +83,7 @@ def geometry_blobs(coords, kind, srs_id):
 
     Returns
     -------
-    blobs : list of bytes or None
+    blobs : list of bytearray or None
         None where a coordinate is not finite (NULL geometry).
     envelopes : ndarray, [n, 4]
         minx, maxx, miny, maxy of each geometry (NaN for NULL ones), m.
@@ -107,7 +107,9 @@ def geometry_blobs(coords, kind, srs_id):
     arr["srs_id"] = srs_id
     if kind != "point":
         arr["envelope"] = np.nan_to_num(env)
-    buf, size = arr.tobytes(), arr.dtype.itemsize
+    # bytearrays: Python's sqlite3 binds them directly, bytes go through its
+    # adaptation look-ups first (about twice the cost per blob)
+    buf, size = bytearray(arr), arr.dtype.itemsize
     blobs = [buf[i * size:(i + 1) * size] for i in range(n)]
     for i in np.flatnonzero(~ok).tolist():
         blobs[i] = None
@@ -131,6 +133,46 @@ def sql_values(a):
     if set(map(type, cells)) <= {str, type(None)}:
         return cells
     return [None if v is None else str(v) for v in cells]
+
+
+def _binding(a):
+    """How one column goes into the INSERT: ``(literal, values)``.
+
+    ``literal`` is SQL text when every row holds the same value and that
+    value can be written exactly in SQL (NULL, an integer, a text without NUL,
+    a float, checked by :func:`fill_feature_table`); ``values`` is then None.
+    Otherwise ``literal`` is None and ``values`` the list to bind: floats with
+    NaN for NULL (SQLite stores a bound NaN as NULL; infinities become NULL
+    too, as in :func:`sql_values`), ints (bools as 0/1), str or None.
+    Python's sqlite3 binds exact float/int/str objects without its adaptation
+    step, which None, bool and bytes pay.
+    """
+    a = np.asarray(a)
+    n = len(a)
+    if a.dtype.kind == "f":
+        a = a.astype(float, copy=False)
+        bad = ~np.isfinite(a)
+        if bad.all():
+            return ("NULL" if n else None), (None if n else [])
+        if bad.any():
+            a = np.where(bad, np.nan, a)
+        elif (a.view(np.int64) == a[:1].view(np.int64)).all():   # bit for bit
+            return repr(float(a[0])), None
+        return None, a.tolist()
+    if a.dtype.kind in "iub":
+        if a.dtype.kind == "b":
+            a = a.astype(np.int64)
+        if n and (a == a[0]).all() and -2 ** 63 <= int(a[0]) < 2 ** 63:
+            return str(int(a[0])), None
+        return None, a.tolist()
+    cells = sql_values(a)
+    if n and cells.count(cells[0]) == n:
+        v = cells[0]
+        if v is None:
+            return "NULL", None
+        if "\x00" not in v:
+            return "'" + v.replace("'", "''") + "'", None
+    return None, cells
 
 
 def _round_out(box):
@@ -245,8 +287,10 @@ def _write_rtree(con, rtree, rowids, box):
     for child, parent in parents:
         con.executemany("INSERT INTO %s VALUES (?, ?)" % _quote(rtree + "_parent"),
                         zip(child.tolist(), parent.tolist()))
+    # in rowid order: appends to the _rowid B-tree instead of inserts at random
+    by_rowid = np.argsort(leaf_of[0], kind="stable")
     con.executemany("INSERT INTO %s VALUES (?, ?)" % _quote(rtree + "_rowid"),
-                    zip(leaf_of[0].tolist(), leaf_of[1].tolist()))
+                    zip(leaf_of[0][by_rowid].tolist(), leaf_of[1][by_rowid].tolist()))
 
 
 def _quote(name):
@@ -338,11 +382,24 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
             for name, _ in triggers:
                 con.execute("DROP TRIGGER %s" % _quote(name))
             blobs, env = geometry_blobs(coords, kind, srs_id)
-            values = [sql_values(columns[c]) for c in names]
+            binding = [_binding(columns[c]) for c in names]
+            # a constant column is a literal of the statement; a float literal
+            # only when SQLite reads it back bit for bit
+            floats = [(j, float(columns[c][0])) for j, c in enumerate(names)
+                      if binding[j][0] not in (None, "NULL")
+                      and np.asarray(columns[c]).dtype.kind == "f"]
+            if floats:
+                back = con.execute("SELECT " + ", ".join(binding[j][0] for j, _ in floats)
+                                   ).fetchone()
+                for (j, v), b in zip(floats, back):
+                    if not (isinstance(b, float) and
+                            np.float64(b).view(np.int64) == np.float64(v).view(np.int64)):
+                        binding[j] = (None, [v] * n)
+            values = [v for lit, v in binding if lit is None]
             fids = range(1, n + 1)
             sql = "INSERT INTO %s (%s) VALUES (%s)" % (
                 _quote(table), ", ".join(_quote(c) for c in [pk[0], gcol] + list(names)),
-                ", ".join("?" * (len(names) + 2)))
+                ", ".join(["?", "?"] + [lit or "?" for lit, _ in binding]))
             ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
             for start in range(0, n, CHUNK):
                 stop = min(n, start + CHUNK)

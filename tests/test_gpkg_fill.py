@@ -173,3 +173,71 @@ def test_cancel_rolls_back_and_refusals_write_nothing(tmp_path):
     with pytest.raises(gpkg_fill.GpkgFillError, match="no feature table"):
         gpkg_fill.feature_table(path, "other")
     assert gpkg_fill.feature_table(path) == "t"
+
+
+# SQLite 3.40 reads this decimal text one ulp off (155.84832449513829): a
+# constant column of it must still be stored bit for bit (bound, not a literal)
+HARD = 155.8483244951383
+
+
+def test_constant_and_special_columns_are_stored_exactly(tmp_path):
+    n = 300
+    z = np.zeros(n)
+    cols = {
+        "c_sum": z + (0.1 + 0.2), "c_hard": z + HARD, "c_tiny": z + 5e-324,
+        "c_nan": z + np.nan,
+        "c_inf": np.r_[np.inf, -np.inf, np.ones(n - 2)],
+        "c_zero": np.where(np.arange(n) % 2 == 0, 0.0, -0.0),
+        "c_int": np.full(n, 2 ** 62, dtype=np.int64), "c_small": np.full(n, -7, np.int32),
+        "c_bool": np.ones(n, bool), "c_mixed_bool": np.arange(n) % 3 == 0,
+        "c_text": np.array(["O'Brien; δ -- x"] * n, dtype=object),
+        "c_nul": np.array(["a\x00b"] * n, dtype=object),
+        "c_none": np.array([None] * n, dtype=object),
+    }
+    proto = {k: v if k not in ("c_none", "c_nan") else np.array(["x"] * n, dtype=object)
+             for k, v in cols.items()}
+    proto["c_nan"] = z + 1.0
+    coords = np.column_stack([350000.0 + np.arange(n), 5420000.0 + np.arange(n)])
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, "point", proto)
+    gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, "point")
+    con = sqlite3.connect(path)
+    rows = con.execute("SELECT %s FROM t ORDER BY fid" % ", ".join(cols)).fetchall()
+    con.close()
+    got = {k: [r[j] for r in rows] for j, k in enumerate(cols)}
+
+    def same_floats(a, b):
+        return all(type(x) is float for x in a) and np.array_equal(
+            np.array(a, float).view(np.int64), np.asarray(b, float).view(np.int64))
+
+    assert same_floats(got["c_sum"], cols["c_sum"])
+    assert same_floats(got["c_hard"], cols["c_hard"])
+    assert same_floats(got["c_tiny"], cols["c_tiny"])
+    assert got["c_nan"] == [None] * n
+    assert got["c_inf"][:2] == [None, None] and got["c_inf"][2:] == [1.0] * (n - 2)
+    assert got["c_zero"] == [0.0] * n   # SQLite keeps no sign of zero
+    assert got["c_int"] == [2 ** 62] * n and got["c_small"] == [-7] * n
+    assert got["c_bool"] == [1] * n
+    assert got["c_mixed_bool"] == (np.arange(n) % 3 == 0).astype(int).tolist()
+    assert got["c_text"] == ["O'Brien; δ -- x"] * n
+    assert got["c_nul"] == ["a\x00b"] * n
+    assert got["c_none"] == [None] * n
+    # and GDAL reads the constant columns as the values they are
+    gdf = pyogrio.read_dataframe(path, layer="t")
+    assert (gdf["c_hard"].to_numpy(float) == HARD).all()
+    assert (gdf["c_text"] == "O'Brien; δ -- x").all()
+
+
+def test_binding_makes_literals_of_constant_columns_only():
+    assert gpkg_fill._binding(np.full(4, 2.5)) == ("2.5", None)
+    assert gpkg_fill._binding(np.array([0.0, -0.0]))[0] is None     # not bit-equal
+    assert gpkg_fill._binding(np.array([np.nan, np.inf])) == ("NULL", None)
+    lit, v = gpkg_fill._binding(np.array([1.0, np.nan]))
+    assert lit is None and v[0] == 1.0 and np.isnan(v[1])
+    assert gpkg_fill._binding(np.array([True, True])) == ("1", None)
+    assert gpkg_fill._binding(np.array([True, False])) == (None, [1, 0])
+    assert all(type(x) is int for x in gpkg_fill._binding(np.array([True, False]))[1])
+    assert gpkg_fill._binding(np.array(["it's", "it's"], dtype=object)) == ("'it''s'", None)
+    assert gpkg_fill._binding(np.array(["a", None], dtype=object)) == (None, ["a", None])
+    assert gpkg_fill._binding(np.zeros(0)) == (None, [])
+    assert gpkg_fill._binding(np.array([], dtype=object)) == (None, [])
