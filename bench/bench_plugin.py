@@ -167,6 +167,9 @@ def main(argv=None):
         if os.environ.get("PROFILESHIFT_PROFILE"):
             import cProfile
             import pstats
+            # a warm call, as the timed rounds are (the first call fills caches)
+            processing.run("profileshift:benchmarkshifts", dict(
+                params, OUTPUT=str(tmp / "p0.gpkg"), VECTORS=str(tmp / "p00.gpkg")))
             prof = cProfile.Profile()
             prof.runcall(processing.run, "profileshift:benchmarkshifts", dict(
                 params, OUTPUT=str(tmp / "p1.gpkg"), VECTORS=str(tmp / "p2.gpkg")))
