@@ -6,8 +6,8 @@ from the same benchmarks layer to a GeoPackage, measured in one run.
 Run with Debian's python3 (QGIS 3.22):
     QT_QPA_PLATFORM=offscreen /usr/bin/python3 bench/bench_plugin.py [--alignments 1000]
 
-The synthetic survey: A alignments side by side (default 100), each a station, a target
-150 m away and 998 photographed benchmarks between them (100 000
+The synthetic survey: A alignments side by side (default 100) in random directions, each
+a station, a target 150 m away and 998 photographed benchmarks between them (100 000
 benchmarks), 2 plates x forward/backward pointings (399 600 parallax rows),
 geodetic shifts of stations and targets, taped along-line shifts.  The inputs
 are GeoPackage layers; the shifts algorithm writes the benchmarks and vectors
@@ -67,6 +67,9 @@ def make_survey(folder, A, per=98, seed=1):
     rng = np.random.default_rng(seed)
     L = 150.0
     E0, N0 = 350000.0 + 20.0 * np.arange(A), np.full(A, 5420000.0)
+    # alignments in every direction (so that no covariance or azimuth column is
+    # the same on every benchmark, as it would be if all ran north)
+    az = np.radians(rng.uniform(0.0, 360.0, A))
     ids, prof, al, E, N, H = [], [], [], [], [], []
     st, tg = [], []
     for a in range(A):
@@ -76,15 +79,17 @@ def make_survey(folder, A, per=98, seed=1):
         ids += [s, t]
         prof += ["P%d" % (a // 100)] * 2
         al += ["", ""]
-        E += [E0[a], E0[a]]
-        N += [N0[a], N0[a] + L]
+        ux, uy = np.sin(az[a]), np.cos(az[a])   # along S -> O
+        E += [E0[a], E0[a] + L * ux]
+        N += [N0[a], N0[a] + L * uy]
         H += [600.0, 600.0]
         d = np.linspace(5.0, L - 5.0, per)
+        off = rng.uniform(-2, 2, per)            # across the alignment
         ids += ["B%d_%d" % (a, i) for i in range(per)]
         prof += ["P%d" % (a // 100)] * per
         al += ["A%d" % a] * per
-        E += list(E0[a] + rng.uniform(-2, 2, per))
-        N += list(N0[a] + d)
+        E += list(E0[a] + d * ux + off * uy)
+        N += list(N0[a] + d * uy - off * ux)
         H += list(599.0 + rng.uniform(-1, 1, per))
     n = len(ids)
     bench = _layer(folder / "benchmarks.gpkg", "benchmarks", ["id", "profile", "alignment", "E_m",
