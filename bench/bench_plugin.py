@@ -19,6 +19,7 @@ imports, caches and GDAL's driver set-up; that ratio is printed too), then
 """
 
 import argparse
+import gc
 import importlib
 import os
 import shutil
@@ -178,8 +179,11 @@ def main(argv=None):
             prof = cProfile.Profile()
             prof.runcall(processing.run, "profileshift:benchmarkshifts", dict(
                 params, OUTPUT=str(tmp / "p1.gpkg"), VECTORS=str(tmp / "p2.gpkg")))
-            pstats.Stats(prof).sort_stats(os.environ.get("PROFILESHIFT_PROFILE_SORT",
-                                                         "cumtime")).print_stats(30)
+            stats = pstats.Stats(prof).sort_stats(os.environ.get("PROFILESHIFT_PROFILE_SORT",
+                                                                 "cumtime"))
+            stats.print_stats(30)
+            if os.environ.get("PROFILESHIFT_PROFILE_CALLERS"):   # a regular expression
+                stats.print_callers(os.environ["PROFILESHIFT_PROFILE_CALLERS"])
         native_params = {
             "INPUT": data["benchmarks"], "OUTPUT_GEOMETRY": 1, "WITH_Z": False, "WITH_M": False,
             "EXPRESSION": "make_line($geometry, translate($geometry, 0.1, 0.1))",
@@ -223,6 +227,9 @@ def main(argv=None):
         print("ratio %.2f, the same number of features as native (benchmarks layer only)"
               % float(np.median(one_r)))
     finally:
+        # the layers go before QGIS does (else a crash at exit)
+        data = params = native_params = out = nat = None
+        gc.collect()
         shutil.rmtree(tmp, ignore_errors=True)
         plugin.unload()
         Processing.deinitialize()
