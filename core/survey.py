@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SurveyError
+from .tables import factorize as _factorize
 from .tables import read_csv_table
 
 __all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
@@ -522,9 +523,10 @@ def build_survey(data, tables, source="", meta=None):
     # ---- parallaxes ------------------------------------------------------
     pt = tables["parallaxes"]
     pt.require("alignment", "plate", "id", "pass", "px_mm", "pz_mm")
-    p_al = pt.strings("alignment")
-    p_ids = pt.strings("id")
-    p_pass = pt.strings("pass")
+    # codes of the few distinct values (a bulk-read table has them already)
+    p_al = pt.factorized("alignment")
+    id_uniq, id_code = pt.factorized("id")
+    p_pass = pt.factorized("pass")
     plate = pt.ints("plate")
     px, pz = pt.floats("px_mm"), pt.floats("pz_mm")
     x = pt.floats("x_mm", required=False, allow_empty=True)
@@ -533,20 +535,19 @@ def build_survey(data, tables, source="", meta=None):
     a_code = np.empty(n, dtype=np.int64)
     g_code = np.empty(n, dtype=np.int64)
     # codes by dictionary look-up over the distinct values only
-    for val, where in _groups(p_al):
+    for val, where in _groups_of(*p_al):
         if val not in al_index:
             raise pt.error(f"unknown alignment '{val}' (declared: {', '.join(al_index)})",
                            where[0], "alignment")
         a_code[where] = al_index[val]
     upass = {"F": True, "B": False, "f": True, "b": False}
     fwd = np.empty(n, dtype=bool)
-    for val, where in _groups(p_pass):
+    for val, where in _groups_of(*p_pass):
         if val not in upass:
             raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
                            where[0], "pass")
         fwd[where] = upass[val]
     # (alignment, benchmark) of each pointing -> its alignment point, by codes
-    id_uniq, id_code = _factorize(p_ids)
     b_of = np.empty(len(id_uniq), dtype=np.int64)
     for u, bid in enumerate(id_uniq):
         b = bindex.get(bid)
@@ -562,7 +563,7 @@ def build_survey(data, tables, source="", meta=None):
     found = g_key[g_sort][pos] == key if len(g_key) else np.zeros(n, bool)
     if not found.all():
         i = int(np.argmin(found))
-        aid, bid = alignments[a_code[i]].id, p_ids[i]
+        aid, bid = alignments[a_code[i]].id, id_uniq[id_code[i]]
         raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
                        f"benchmark of {aid} (station {alignments[a_code[i]].station} is not "
                        "pointed)", i, "id")
@@ -601,16 +602,6 @@ def build_survey(data, tables, source="", meta=None):
                   table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
 
 
-def _factorize(values):
-    """(distinct values in order of first appearance, int64 code of each
-    value); one dictionary look-up per value, which beats sorting strings."""
-    values = values.tolist() if isinstance(values, np.ndarray) else values
-    uniq = list(dict.fromkeys(values))
-    index = {v: i for i, v in enumerate(uniq)}
-    codes = np.fromiter(map(index.__getitem__, values), dtype=np.int64, count=len(values))
-    return uniq, codes
-
-
 def _groups(values):
     """(value, indices) for each distinct value, in order of first appearance."""
     if len(values) == 0:
@@ -618,7 +609,13 @@ def _groups(values):
     values = values.tolist() if isinstance(values, np.ndarray) else list(values)
     if not set(map(type, values)) <= {str}:
         values = list(map(str, values))
-    uniq, inv = _factorize(values)
+    return _groups_of(*_factorize(values))
+
+
+def _groups_of(uniq, inv):
+    """:func:`_groups` of values already factorized (``uniq[inv]``)."""
+    if len(inv) == 0:
+        return []
     sort = np.argsort(inv, kind="stable")
     bounds = np.cumsum(np.bincount(inv, minlength=len(uniq)))
     starts = np.concatenate(([0], bounds[:-1]))

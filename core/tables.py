@@ -15,7 +15,69 @@ import numpy as np
 
 from .errors import SurveyError
 
-__all__ = ["RawTable", "read_csv_table"]
+__all__ = ["RawTable", "TextCodes", "factorize", "read_csv_table"]
+
+
+def factorize(values):
+    """(distinct values in order of first appearance, int64 code of each
+    value); one dictionary look-up per value, which beats sorting strings.
+
+    >>> factorize(["b", "a", "b"])
+    (['b', 'a'], array([0, 1, 0]))
+    """
+    values = values.tolist() if isinstance(values, np.ndarray) else values
+    uniq = list(dict.fromkeys(values))
+    index = {v: i for i, v in enumerate(uniq)}
+    codes = np.fromiter(map(index.__getitem__, values), dtype=np.int64, count=len(values))
+    return uniq, codes
+
+
+class TextCodes:
+    """A text column as codes into labels: how a bulk reader hands over a
+    column without making a Python str per cell (a parallax table's
+    alignment, benchmark and pass columns hold few distinct values).
+
+    Parameters
+    ----------
+    codes : array_like of int
+        One per row, an index into ``labels``.
+    labels : sequence of str or None
+        The cell texts as read (None: an empty cell); repeats are allowed.
+
+    Examples
+    --------
+    >>> TextCodes([1, 0, 1], ["F", "B"]).tolist()
+    ['B', 'F', 'B']
+    """
+
+    __slots__ = ("codes", "labels")
+
+    def __init__(self, codes, labels):
+        self.codes = np.asarray(codes, dtype=np.int64).ravel()
+        self.labels = list(labels)
+        if self.codes.size and (self.codes.min() < 0 or self.codes.max() >= len(self.labels)):
+            raise ValueError("a code outside the labels")
+
+    def __len__(self):
+        return len(self.codes)
+
+    def _label_array(self, labels=None):
+        a = np.empty(len(self.labels), dtype=object)
+        a[:] = self.labels if labels is None else labels
+        return a
+
+    def tolist(self):
+        """The cells as a list (str or None)."""
+        return self._label_array()[self.codes].tolist()
+
+    @classmethod
+    def concatenate(cls, parts):
+        """One column of the rows of ``parts`` in order."""
+        codes, labels = [], []
+        for p in parts:
+            codes.append(p.codes + len(labels))
+            labels.extend(p.labels)
+        return cls(np.concatenate(codes) if codes else np.zeros(0, np.int64), labels)
 
 
 def _blank(v):
@@ -45,6 +107,7 @@ class RawTable:
         self._rows = rows
         self._columns = None   # list of per-column lists (from_columns), else None
         self._arrays = {}      # column index -> numeric ndarray (from_columns)
+        self._texts = {}       # column index -> TextCodes (from_columns)
         self._n = len(rows)
         self.row_numbers = (np.arange(2, len(rows) + 2) if row_numbers is None
                             else np.asarray(row_numbers))
@@ -69,15 +132,19 @@ class RawTable:
         """
         pairs = list(columns.items()) if hasattr(columns, "items") else list(columns)
         header = [str(h) for h, _ in pairs]
-        arrays = {}
+        arrays, texts = {}, {}
         cols = []
         for j, (_, c) in enumerate(pairs):
             if isinstance(c, np.ndarray) and c.ndim == 1 and c.dtype.kind in "fiu":
                 arrays[j] = c
                 cols.append(None)   # made on first use of raw()
+            elif isinstance(c, TextCodes):
+                texts[j] = c
+                cols.append(None)
             else:
                 cols.append(c.tolist() if hasattr(c, "tolist") else list(c))
-        lengths = {len(c) for c in cols if c is not None} | {len(a) for a in arrays.values()}
+        lengths = ({len(c) for c in cols if c is not None} | {len(a) for a in arrays.values()}
+                   | {len(t) for t in texts.values()})
         if len(lengths) > 1:
             raise ValueError(f"columns of different lengths: {sorted(lengths)}")
         n = lengths.pop() if lengths else (0 if row_numbers is None else len(row_numbers))
@@ -85,6 +152,7 @@ class RawTable:
         table._rows = None
         table._columns = cols
         table._arrays = arrays
+        table._texts = texts
         table._n = n
         return table
 
@@ -92,7 +160,7 @@ class RawTable:
     def rows(self):
         """The records as lists (built from the columns on first use)."""
         if self._rows is None:
-            for j in list(self._arrays):
+            for j in list(self._arrays) + list(self._texts):
                 self.raw(self.header[j])
             self._rows = ([list(r) for r in zip(*self._columns)] if self._columns
                           else [[] for _ in range(self._n)])
@@ -102,7 +170,8 @@ class RawTable:
     def rows(self, rows):
         self._rows = rows
         self._columns = None
-        self._arrays = {}      # column index -> numeric ndarray (from_columns)
+        self._arrays = {}
+        self._texts = {}
         self._n = len(rows)
 
     def __len__(self):
@@ -126,10 +195,13 @@ class RawTable:
         j = self._index[column]
         if self._columns is not None:
             if self._columns[j] is None:
-                a = self._arrays[j]
-                cells = np.ma.getdata(a).tolist()
-                for i in np.flatnonzero(np.ma.getmaskarray(a)).tolist():
-                    cells[i] = None
+                if j in self._texts:
+                    cells = self._texts[j].tolist()
+                else:
+                    a = self._arrays[j]
+                    cells = np.ma.getdata(a).tolist()
+                    for i in np.flatnonzero(np.ma.getmaskarray(a)).tolist():
+                        cells[i] = None
                 self._columns[j] = cells
             return list(self._columns[j])
         try:
@@ -143,6 +215,10 @@ class RawTable:
             if required:
                 self.require(column)
             return np.array([""] * self._n, dtype=object)
+        codes = self._texts.get(self._index[column])
+        if codes is not None:   # the same, once per label
+            labels = self._stripped_labels(codes, column, required)
+            return codes._label_array(labels)[codes.codes]
         vals = self.raw(column)
         kinds = set(map(type, vals))
         if kinds <= {str, type(None)}:
@@ -168,6 +244,29 @@ class RawTable:
                     s = str(int(v))
                 out.append(s)
         return np.array(out, dtype=object)
+
+    def _stripped_labels(self, codes, column, required):
+        labels = ["" if v is None else v.strip() for v in codes.labels]
+        if required and "" in labels:
+            empty = [k for k, v in enumerate(labels) if v == ""]
+            hit = np.flatnonzero(np.isin(codes.codes, empty))
+            if hit.size:
+                raise self.error("expected a value, found an empty cell", int(hit[0]), column)
+        return labels
+
+    def factorized(self, column, required=True):
+        """:meth:`strings` as (distinct values in order of first appearance,
+        int64 code per record): ``strings(column) == uniq[codes]``."""
+        codes = self._texts.get(self._index.get(column, -1))
+        if codes is None:
+            return factorize(self.strings(column, required))
+        merged_labels, label_code = factorize(self._stripped_labels(codes, column, required))
+        merged = label_code[codes.codes] if len(label_code) else codes.codes
+        used, first = np.unique(merged, return_index=True)
+        order = used[np.argsort(first, kind="stable")]
+        remap = np.empty(len(merged_labels), dtype=np.int64)
+        remap[order] = np.arange(len(order))
+        return [merged_labels[k] for k in order.tolist()], remap[merged]
 
     def floats(self, column, required=True, allow_empty=False):
         """Column as float64; empty cells become NaN where ``allow_empty``."""

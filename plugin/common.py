@@ -35,7 +35,7 @@ from qgis.PyQt.QtGui import QIcon
 
 from ..core import gpkg_fill, gridscale
 from ..core.errors import SurveyError
-from ..core.tables import RawTable
+from ..core.tables import RawTable, TextCodes, factorize
 
 PLUGIN_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ICON_PATH = os.path.join(PLUGIN_DIR, "resources", "icon.svg")
@@ -438,7 +438,7 @@ def _ogr_columns(layer, fields, feedback):
         if count >= 0 and count != len(fids):
             return None
         cols = [ps[0] if len(ps) == 1 else np.ma.concatenate(ps)
-                if isinstance(ps[0], np.ndarray) else [v for p in ps for v in p] for ps in pieces]
+                if isinstance(ps[0], np.ndarray) else TextCodes.concatenate(ps) for ps in pieces]
         return cols, fids
     except Canceled:
         raise
@@ -447,23 +447,24 @@ def _ogr_columns(layer, fields, feedback):
 
 
 def _cells(a, text):
-    """Cells of one Arrow column: text as a list of str (masked -> None,
-    decoded as UTF-8), numbers as a masked array."""
+    """Cells of one Arrow column: text as :class:`TextCodes` (each distinct
+    text decoded once as UTF-8; masked -> None), numbers as a masked array."""
     mask = np.ma.getmaskarray(a)
     data = np.ma.getdata(a)
-    if text:
-        if data.dtype.kind == "S" and (data.size == 0 or data.view(np.uint8).max() < 128):
-            out = data.astype(str).tolist()   # ASCII: one C cast
-        else:
-            out = [v if isinstance(v, str) else bytes(v).decode("utf-8", "replace")
-                   for v in data.tolist()]
-    else:
+    if not text:
         # numbers stay an array (masked: empty cells), see RawTable.from_columns
         return np.ma.array(data, mask=mask, copy=False)
+    if data.dtype.kind == "S":
+        uniq, codes = np.unique(data, return_inverse=True)
+        labels = [v.decode("utf-8", "replace") for v in uniq.tolist()]
+    else:
+        labels, codes = factorize([v if isinstance(v, str) else bytes(v).decode(
+            "utf-8", "replace") for v in data.tolist()])
+    codes = np.asarray(codes, dtype=np.int64).ravel()
     if mask.any():
-        for i in np.flatnonzero(mask).tolist():
-            out[i] = None
-    return out
+        codes = np.where(mask, len(labels), codes)
+        labels.append(None)
+    return TextCodes(codes, labels)
 
 
 # ---- CRS ------------------------------------------------------------------

@@ -164,3 +164,57 @@ def test_numpy_float_column_is_used_as_is_and_copied():
     assert t.floats("x").tolist() == [1.0, 2.0, 3.5] and x[0] == 1.0
     _same(t.ints("k"), np.array([1, 2, 3]))
     assert t.rows == [[1.0, 1], [2.0, 2], [3.5, 3]]
+
+
+def _coded(cells, split=1):
+    """``cells`` as TextCodes in ``split`` parts: per part the distinct cells
+    in reverse sorted order (not that of the rows), repeated across parts,
+    with unused labels (as a bulk reader may hand them over)."""
+    from profileshift.tables import TextCodes
+    parts = []
+    for chunk in np.array_split(np.arange(len(cells)), split):
+        part = [cells[i] for i in chunk]
+        labels = ["unused"] + sorted(set(part), key=str, reverse=True) + ["never"]
+        parts.append(TextCodes([labels.index(v) for v in part], labels))
+    return TextCodes.concatenate(parts)
+
+
+TEXTS = {"id": [" B1", "B2 ", "B1", "B3", "B2"], "s": ["a", None, "", " c ", "a"],
+         "u": ["Ä1 ", "名前", " Ä1", "x", "名前"], "blank": ["  ", "  ", "", None, "q"]}
+
+
+@pytest.mark.parametrize("split", [1, 2, 5])
+def test_text_codes_are_the_cells(split):
+    numbers = [3, 4, 6, 8, 9]
+    rows = [list(r) for r in zip(*TEXTS.values())]
+    ref = RawTable.from_rows("t.csv", list(TEXTS), rows, numbers)
+    t = RawTable.from_columns("t.csv", {h: _coded(v, split) for h, v in TEXTS.items()}, numbers)
+    assert t.rows == ref.rows
+    for h in TEXTS:
+        assert t.raw(h) == ref.raw(h) == TEXTS[h]
+        for required in (True, False):
+            a, b = _outcome(lambda: ref.strings(h, required)), _outcome(lambda: t.strings(h, required))
+            assert a[0] == b[0] and (a == b if a[0] == "error" else True), (h, a, b)
+            if a[0] == "ok":
+                _same(a[1], b[1])
+            fa = _outcome(lambda: ref.factorized(h, required))
+            fb = _outcome(lambda: t.factorized(h, required))
+            if fa[0] == "error":
+                assert fa == fb
+                continue
+            (ua, ca), (ub, cb) = fa[1], fb[1]
+            assert ua == ub and ca.tolist() == cb.tolist(), (h, fa, fb)
+            # the definition: the distinct stripped values in order of first appearance
+            s = ref.strings(h, required).tolist()
+            assert ua == list(dict.fromkeys(s)) and [ua[k] for k in ca] == s
+
+
+def test_text_codes_refuse_codes_outside_the_labels():
+    from profileshift.tables import TextCodes
+    with pytest.raises(ValueError):
+        TextCodes([0, 2], ["a", "b"])
+    empty = TextCodes.concatenate([])
+    assert len(empty) == 0 and empty.tolist() == []
+    t = RawTable.from_columns("t", {"a": empty})
+    uniq, codes = t.factorized("a")
+    assert uniq == [] and codes.size == 0

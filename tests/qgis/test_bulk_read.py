@@ -77,6 +77,11 @@ def gpkg_layers(tmp_path_factory):
     layers = {t: _gpkg(folder, t) for t in TABLES}
     for table, row, column in BAD:
         layers["bad " + table] = _gpkg(folder / "bad", table, {(row, column): None})
+    (folder / "odd").mkdir()
+    # texts the Arrow path must decode and strip as QGIS's features give them
+    layers["odd parallaxes"] = _gpkg(folder / "odd", "parallaxes", {
+        (0, "pass"): " F", (1, "alignment"): "Ä1 ", (2, "id"): None, (3, "id"): "",
+        (4, "id"): "  ", (5, "alignment"): "名前"})
     yield layers
     layers.clear()  # no layer may outlive QgsApplication.exitQgis()
     gc.collect()
@@ -94,6 +99,18 @@ def test_bulk_cells_are_the_features_cells(plugin_package, gpkg_layers):
         for h in slow.header:
             a, b = slow.raw(h), fast.raw(h)
             assert a == b and list(map(type, a)) == list(map(type, b)), (name, h)
+            if h in TEXT:
+                for required in (True, False):
+                    for call in ("strings", "factorized"):
+                        out = []
+                        for t in (slow, fast):
+                            try:
+                                r = getattr(t, call)(h, required)
+                                out.append(("ok", r[0], np.asarray(r[1]).tolist())
+                                           if call == "factorized" else ("ok", r.tolist()))
+                            except plugin_package.core.errors.SurveyError as e:
+                                out.append(("error", str(e), e.row, e.column))
+                        assert out[0] == out[1], (name, h, call, required)
 
 
 def test_not_read_in_bulk(plugin_package, gpkg_layers, tmp_path):
