@@ -90,10 +90,16 @@ def geometry_blobs(coords, kind, srs_id):
     """
     coords = np.asarray(coords, float)
     n = coords.shape[0]
+    if n == 0:
+        return [], np.zeros((0, 4))
     xy = coords.reshape(n, -1, 2)
     ok = np.isfinite(xy).all(axis=(1, 2)) if n else np.zeros(0, bool)
     env = np.full((n, 4), np.nan)
-    if ok.any():
+    every = bool(ok.all())
+    if every:   # the usual case: no copies of the coordinates
+        env[:, 0], env[:, 1] = xy[:, :, 0].min(axis=1), xy[:, :, 0].max(axis=1)
+        env[:, 2], env[:, 3] = xy[:, :, 1].min(axis=1), xy[:, :, 1].max(axis=1)
+    elif ok.any():
         env[ok, 0] = xy[ok, :, 0].min(axis=1)
         env[ok, 1] = xy[ok, :, 0].max(axis=1)
         env[ok, 2] = xy[ok, :, 1].min(axis=1)
@@ -101,7 +107,8 @@ def geometry_blobs(coords, kind, srs_id):
     header = [("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs_id", "<i4")]
     if kind != "point":
         header.append(("envelope", "<f8", (4,)))
-    arr = wkb_records(np.where(np.isfinite(coords), coords, 0.0), kind, header)
+    arr = wkb_records(coords if every else np.where(np.isfinite(coords), coords, 0.0), kind,
+                      header)
     arr["magic"] = b"GP"
     arr["flags"] = 0x01 if kind == "point" else 0x03   # little endian; envelope xy or none
     arr["srs_id"] = srs_id

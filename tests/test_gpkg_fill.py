@@ -241,3 +241,18 @@ def test_binding_makes_literals_of_constant_columns_only():
     assert gpkg_fill._binding(np.array(["a", None], dtype=object)) == (None, ["a", None])
     assert gpkg_fill._binding(np.zeros(0)) == (None, [])
     assert gpkg_fill._binding(np.array([], dtype=object)) == (None, [])
+
+
+@pytest.mark.parametrize("kind,shape", [("point", (0, 2)), ("line", (0, 2, 2)),
+                                        ("polygon", (0, 9, 2))])
+def test_an_empty_layer_is_filled_with_nothing(tmp_path, kind, shape):
+    cols, _ = sample(5, kind)
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, kind, cols)
+    none = {k: np.asarray(v)[:0] for k, v in cols.items()}
+    assert gpkg_fill.fill_feature_table(path, "t", none, list(none), np.zeros(shape), kind) == 0
+    assert pyogrio.read_info(path, layer="t")["features"] == 0
+    con = sqlite3.connect(path)
+    assert con.execute("SELECT count(*) FROM sqlite_master WHERE type='trigger' AND "
+                       "tbl_name='t'").fetchone()[0] >= 2
+    con.close()
