@@ -143,43 +143,57 @@ def sql_values(a):
 
 
 def _binding(a):
-    """How one column goes into the INSERT: ``(literal, values)``.
+    """How one column goes into the INSERT: ``(literal, values, value)``.
 
     ``literal`` is SQL text when every row holds the same value and that
     value can be written exactly in SQL (NULL, an integer, a text without NUL,
-    a float, checked by :func:`fill_feature_table`); ``values`` is then None.
-    Otherwise ``literal`` is None and ``values`` the list to bind: floats with
-    NaN for NULL (SQLite stores a bound NaN as NULL; infinities become NULL
-    too, as in :func:`sql_values`), ints (bools as 0/1), str or None.
-    Python's sqlite3 binds exact float/int/str objects without its adaptation
-    step, which None, bool and bytes pay.
+    a float: ``value``, checked by :func:`fill_feature_table`); ``values`` is
+    then None.  Otherwise ``literal`` is None and ``values`` the list to bind:
+    floats with NaN for NULL (SQLite stores a bound NaN as NULL; infinities
+    become NULL too, as in :func:`sql_values`), ints (bools as 0/1), str or
+    None.  Masked cells of a masked array are NULL.  Python's sqlite3 binds
+    exact float/int/str objects without its adaptation step, which None, bool
+    and bytes pay.
     """
-    a = np.asarray(a)
+    mask = np.ma.getmaskarray(a) if np.ma.isMaskedArray(a) else None
+    a = np.asarray(np.ma.getdata(a))
     n = len(a)
+    if mask is not None and mask.any():
+        if a.dtype.kind == "f":
+            a = np.where(mask, np.nan, a.astype(float))
+        else:
+            cells = (a.astype(np.int64) if a.dtype.kind == "b" else a).tolist()
+            for i in np.flatnonzero(mask).tolist():
+                cells[i] = None
+            if a.dtype.kind not in "iub":
+                cells = [None if v is None else v if isinstance(v, str) else str(v)
+                         for v in cells]
+            return None, cells, None
     if a.dtype.kind == "f":
         a = a.astype(float, copy=False)
         bad = ~np.isfinite(a)
         if bad.all():
-            return ("NULL" if n else None), (None if n else [])
+            return ("NULL" if n else None), (None if n else []), None
         if bad.any():
             a = np.where(bad, np.nan, a)
         elif (a.view(np.int64) == a[:1].view(np.int64)).all():   # bit for bit
-            return repr(float(a[0])), None
-        return None, a.tolist()
+            v = float(a[0])
+            return repr(v), None, v
+        return None, a.tolist(), None
     if a.dtype.kind in "iub":
         if a.dtype.kind == "b":
             a = a.astype(np.int64)
         if n and (a == a[0]).all() and -2 ** 63 <= int(a[0]) < 2 ** 63:
-            return str(int(a[0])), None
-        return None, a.tolist()
+            return str(int(a[0])), None, None
+        return None, a.tolist(), None
     cells = sql_values(a)
     if n and cells.count(cells[0]) == n:
         v = cells[0]
         if v is None:
-            return "NULL", None
+            return "NULL", None, None
         if "\x00" not in v:
-            return "'" + v.replace("'", "''") + "'", None
-    return None, cells
+            return "'" + v.replace("'", "''") + "'", None, None
+    return None, cells, None
 
 
 def _round_out(box):
@@ -392,21 +406,19 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
             binding = [_binding(columns[c]) for c in names]
             # a constant column is a literal of the statement; a float literal
             # only when SQLite reads it back bit for bit
-            floats = [(j, float(columns[c][0])) for j, c in enumerate(names)
-                      if binding[j][0] not in (None, "NULL")
-                      and np.asarray(columns[c]).dtype.kind == "f"]
+            floats = [(j, b[2]) for j, b in enumerate(binding) if b[2] is not None]
             if floats:
                 back = con.execute("SELECT " + ", ".join(binding[j][0] for j, _ in floats)
                                    ).fetchone()
                 for (j, v), b in zip(floats, back):
                     if not (isinstance(b, float) and
                             np.float64(b).view(np.int64) == np.float64(v).view(np.int64)):
-                        binding[j] = (None, [v] * n)
-            values = [v for lit, v in binding if lit is None]
+                        binding[j] = (None, [v] * n, None)
+            values = [v for lit, v, _ in binding if lit is None]
             fids = range(1, n + 1)
             sql = "INSERT INTO %s (%s) VALUES (%s)" % (
                 _quote(table), ", ".join(_quote(c) for c in [pk[0], gcol] + list(names)),
-                ", ".join(["?", "?"] + [lit or "?" for lit, _ in binding]))
+                ", ".join(["?", "?"] + [lit or "?" for lit, _, _ in binding]))
             ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
             for start in range(0, n, CHUNK):
                 stop = min(n, start + CHUNK)

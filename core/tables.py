@@ -53,7 +53,10 @@ class TextCodes:
     __slots__ = ("codes", "labels")
 
     def __init__(self, codes, labels):
-        self.codes = np.asarray(codes, dtype=np.int64).ravel()
+        codes = np.asarray(codes)
+        if codes.size and codes.dtype.kind not in "iu":
+            raise ValueError("codes must be integers, got %s" % codes.dtype)
+        self.codes = codes.astype(np.int64).ravel()
         self.labels = list(labels)
         if self.codes.size and (self.codes.min() < 0 or self.codes.max() >= len(self.labels)):
             raise ValueError("a code outside the labels")
@@ -123,8 +126,8 @@ class RawTable:
         """Build from whole columns (e.g. a layer read column-wise in bulk).
 
         ``columns`` is a mapping {name: cells} or a sequence of (name, cells)
-        pairs; cells are a list or a 1-D numpy array (a masked array's masked
-        cells become None).  Numeric arrays are kept as they are for
+        pairs; cells are a list, a 1-D numpy array (a masked array's masked
+        cells become None) or :class:`TextCodes`.  Numeric arrays are kept as they are for
         :meth:`floats` (a clean column is used without a round trip through
         Python floats); every other access sees them as lists of Python
         values (``tolist``), so the typed access gives exactly what
@@ -161,7 +164,7 @@ class RawTable:
         """The records as lists (built from the columns on first use)."""
         if self._rows is None:
             for j in list(self._arrays) + list(self._texts):
-                self.raw(self.header[j])
+                self._cells(j)   # by index: two headers may strip to one name
             self._rows = ([list(r) for r in zip(*self._columns)] if self._columns
                           else [[] for _ in range(self._n)])
         return self._rows
@@ -191,19 +194,24 @@ class RawTable:
                 raise SurveyError(f"missing column '{c}' (columns present: "
                                   f"{', '.join(self.header) or 'none'})", self.name, 1, c)
 
+    def _cells(self, j):
+        """The cells of column ``j`` of a table built from columns (a list,
+        made from its array or codes on first use)."""
+        if self._columns[j] is None:
+            if j in self._texts:
+                cells = self._texts[j].tolist()
+            else:
+                a = self._arrays[j]
+                cells = np.ma.getdata(a).tolist()
+                for i in np.flatnonzero(np.ma.getmaskarray(a)).tolist():
+                    cells[i] = None
+            self._columns[j] = cells
+        return self._columns[j]
+
     def raw(self, column):
         j = self._index[column]
         if self._columns is not None:
-            if self._columns[j] is None:
-                if j in self._texts:
-                    cells = self._texts[j].tolist()
-                else:
-                    a = self._arrays[j]
-                    cells = np.ma.getdata(a).tolist()
-                    for i in np.flatnonzero(np.ma.getmaskarray(a)).tolist():
-                        cells[i] = None
-                self._columns[j] = cells
-            return list(self._columns[j])
+            return list(self._cells(j))
         try:
             return [r[j] for r in self.rows]
         except IndexError:     # short rows: missing trailing cells are empty

@@ -373,9 +373,10 @@ def _given(v):
 
 def _ogr_columns(layer, fields, feedback):
     """The layer's attributes as columns read with GDAL's Arrow stream:
-    ([list of cells per field of ``fields``], fids), cells as QGIS gives them
-    (str, int, float, None); None when a field is of a type this path does
-    not read exactly like QGIS (dates, booleans, JSON, binary, float32, ...)."""
+    ([cells per field of ``fields``], fids): text columns as TextCodes, numbers
+    as masked arrays, holding what QGIS gives (str, int, float, None); None
+    when a field is of a type this path does not read exactly like QGIS
+    (dates, booleans, JSON, binary, float32, ...)."""
     try:
         from osgeo import gdal, ogr
         from qgis.core import QgsProviderRegistry

@@ -229,18 +229,37 @@ def test_constant_and_special_columns_are_stored_exactly(tmp_path):
 
 
 def test_binding_makes_literals_of_constant_columns_only():
-    assert gpkg_fill._binding(np.full(4, 2.5)) == ("2.5", None)
-    assert gpkg_fill._binding(np.array([0.0, -0.0]))[0] is None     # not bit-equal
-    assert gpkg_fill._binding(np.array([np.nan, np.inf])) == ("NULL", None)
-    lit, v = gpkg_fill._binding(np.array([1.0, np.nan]))
+    def b(a):
+        return gpkg_fill._binding(a)[:2]
+    assert gpkg_fill._binding(np.full(4, 2.5)) == ("2.5", None, 2.5)
+    assert b(np.array([0.0, -0.0]))[0] is None     # not bit-equal
+    assert b(np.array([np.nan, np.inf])) == ("NULL", None)
+    lit, v = b(np.array([1.0, np.nan]))
     assert lit is None and v[0] == 1.0 and np.isnan(v[1])
-    assert gpkg_fill._binding(np.array([True, True])) == ("1", None)
-    assert gpkg_fill._binding(np.array([True, False])) == (None, [1, 0])
-    assert all(type(x) is int for x in gpkg_fill._binding(np.array([True, False]))[1])
-    assert gpkg_fill._binding(np.array(["it's", "it's"], dtype=object)) == ("'it''s'", None)
-    assert gpkg_fill._binding(np.array(["a", None], dtype=object)) == (None, ["a", None])
-    assert gpkg_fill._binding(np.zeros(0)) == (None, [])
-    assert gpkg_fill._binding(np.array([], dtype=object)) == (None, [])
+    assert b(np.array([True, True])) == ("1", None)
+    assert b(np.array([True, False])) == (None, [1, 0])
+    assert all(type(x) is int for x in b(np.array([True, False]))[1])
+    assert b(np.array(["it's", "it's"], dtype=object)) == ("'it''s'", None)
+    assert b(np.array(["a", None], dtype=object)) == (None, ["a", None])
+    assert b(np.zeros(0)) == (None, [])
+    assert b(np.array([], dtype=object)) == (None, [])
+    # masked cells are NULL, whatever the data under the mask
+    lit, v = b(np.ma.array([5.0, 5.0, 5.0], mask=[True, False, False]))
+    assert lit is None and np.isnan(v[0]) and v[1:] == [5.0, 5.0]
+    assert b(np.ma.array([7, 7], mask=[False, True])) == (None, [7, None])
+    assert b(np.ma.array([True, True], mask=[True, False])) == (None, [None, 1])
+    assert b(np.ma.array(["a", "a"], dtype=object, mask=[False, True])) == (None, ["a", None])
+    assert b(np.ma.array([3.0, 3.0], mask=[False, False])) == ("3.0", None)
+
+
+def test_masked_constant_column_is_stored_with_its_nulls(tmp_path):
+    v = np.ma.array([5.0, 5.0, 5.0], mask=[True, False, False])
+    path = str(tmp_path / "out.gpkg")
+    empty_layer(path, "point", {"v": np.array([1.0])})
+    gpkg_fill.fill_feature_table(path, "t", {"v": v}, ["v"], np.zeros((3, 2)), "point")
+    con = sqlite3.connect(path)
+    assert con.execute("SELECT v FROM t ORDER BY fid").fetchall() == [(None,), (5.0,), (5.0,)]
+    con.close()
 
 
 @pytest.mark.parametrize("kind,shape", [("point", (0, 2)), ("line", (0, 2, 2)),

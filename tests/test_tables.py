@@ -213,8 +213,18 @@ def test_text_codes_refuse_codes_outside_the_labels():
     from profileshift.tables import TextCodes
     with pytest.raises(ValueError):
         TextCodes([0, 2], ["a", "b"])
+    with pytest.raises(ValueError):
+        TextCodes([0.9, 1.2], ["a", "b"])
     empty = TextCodes.concatenate([])
     assert len(empty) == 0 and empty.tolist() == []
     t = RawTable.from_columns("t", {"a": empty})
     uniq, codes = t.factorized("a")
     assert uniq == [] and codes.size == 0
+
+
+def test_rows_with_headers_equal_after_stripping():
+    from profileshift.tables import TextCodes
+    ref = RawTable.from_rows("t", ["a", "a ", "n", "n "], [["x", "y", 1.0, 2]])
+    t = RawTable.from_columns("t", [("a", TextCodes([0], ["x"])), ("a ", TextCodes([0], ["y"])),
+                                    ("n", np.array([1.0])), ("n ", np.array([2]))])
+    assert t.rows == ref.rows == [["x", "y", 1.0, 2]]
