@@ -199,7 +199,12 @@ def main(argv=None):
                     p[key] = str(tmp / ("run%d_%s.gpkg" % (runs[0], key.lower())))
             t0 = time.perf_counter()
             out = processing.run(alg, p)
-            return time.perf_counter() - t0, out
+            dt = time.perf_counter() - t0
+            if runs[0] > 2:   # the files of the timed rounds go (not timed): no pile of
+                for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
+                    if p.get(key) and os.path.exists(p[key]):   # dirty pages behind
+                        os.unlink(p[key])
+            return dt, out
 
         # The first call of each in this QGIS session (imports, caches, GDAL's
         # drivers), then alternating rounds: the goal is judged on the rounds.

@@ -456,8 +456,16 @@ def _cells(a, text):
         # numbers stay an array (masked: empty cells), see RawTable.from_columns
         return np.ma.array(data, mask=mask, copy=False)
     if data.dtype.kind == "S":
-        uniq, codes = np.unique(data, return_inverse=True)
-        labels = [v.decode("utf-8", "replace") for v in uniq.tolist()]
+        if 0 < data.dtype.itemsize <= 8:
+            # short texts: distinct 8-byte integers (NUL padded) sort faster than strings
+            keys, codes = np.unique(data.astype("S8").view(np.uint64), return_inverse=True)
+            uniq = keys.view("S8")
+        else:
+            uniq, codes = np.unique(data, return_inverse=True)
+        if uniq.size == 0 or uniq.view(np.uint8).max() < 128:
+            labels = uniq.astype(str).tolist()   # ASCII: one C cast
+        else:
+            labels = [v.decode("utf-8", "replace") for v in uniq.tolist()]
     else:
         labels, codes = factorize([v if isinstance(v, str) else bytes(v).decode(
             "utf-8", "replace") for v in data.tolist()])

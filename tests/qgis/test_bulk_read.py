@@ -81,7 +81,8 @@ def gpkg_layers(tmp_path_factory):
     # texts the Arrow path must decode and strip as QGIS's features give them
     layers["odd parallaxes"] = _gpkg(folder / "odd", "parallaxes", {
         (0, "pass"): " F", (1, "alignment"): "Ä1 ", (2, "id"): None, (3, "id"): "",
-        (4, "id"): "  ", (5, "alignment"): "名前"})
+        (4, "id"): "  ", (5, "alignment"): "名前", (6, "id"): "a-benchmark-id-longer-than-8",
+        (7, "id"): "Ä-longer-than-8-bytes"})
     yield layers
     layers.clear()  # no layer may outlive QgsApplication.exitQgis()
     gc.collect()
