@@ -457,9 +457,13 @@ def _cells(a, text):
         return np.ma.array(data, mask=mask, copy=False)
     if data.dtype.kind == "S":
         if 0 < data.dtype.itemsize <= 8:
-            # short texts: distinct 8-byte integers (NUL padded) sort faster than strings
-            keys, codes = np.unique(data.astype("S8").view(np.uint64), return_inverse=True)
-            uniq = keys.view("S8")
+            # short texts: distinct 8-byte integers (NUL padded) sort faster than
+            # strings; read big-endian, their order is the texts' order (the labels,
+            # and the str objects made from them, stay in the order of sorted texts,
+            # which is near the rows' order for ids: later passes touch memory in order)
+            keys = data.astype("S8").view(">u8").astype(np.uint64)
+            keys, codes = np.unique(keys, return_inverse=True)
+            uniq = keys.astype(">u8").view("S8")
         else:
             uniq, codes = np.unique(data, return_inverse=True)
         if uniq.size == 0 or uniq.view(np.uint8).max() < 128:
