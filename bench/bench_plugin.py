@@ -138,7 +138,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--alignments", type=int, default=100)
     ap.add_argument("--per", type=int, default=998, help="photographed benchmarks per alignment")
-    ap.add_argument("--rounds", type=int, default=3, help="timed rounds after the first calls")
+    ap.add_argument("--rounds", type=int, default=5, help="timed rounds after the first calls")
     ap.add_argument("--all-layers", action="store_true",
                     help="also write ellipses, alignments and profiles")
     args = ap.parse_args(argv)
