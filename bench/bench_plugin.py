@@ -19,8 +19,6 @@ imports, caches and GDAL's driver set-up; that ratio is printed too), then
 """
 
 import argparse
-import gc
-import importlib
 import os
 import shutil
 import sys
@@ -142,17 +140,11 @@ def main(argv=None):
     ap.add_argument("--all-layers", action="store_true",
                     help="also write ellipses, alignments and profiles")
     args = ap.parse_args(argv)
-    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from qgis.core import QgsApplication, QgsVectorLayer
-    app = QgsApplication([], False)
-    app.initQgis()
-    sys.path.append(os.path.join(QgsApplication.pkgDataPath(), "python", "plugins"))
-    from processing.core.Processing import Processing
-    Processing.initialize()
+    sys.path.insert(0, str(ROOT / "tools"))
+    import qgis_session
+    app, plugin = qgis_session.start(ROOT)
     import processing
-    sys.path.insert(0, str(ROOT.parent))
-    plugin = importlib.import_module(ROOT.name).classFactory(None)
-    plugin.initProcessing()
+    from qgis.core import QgsVectorLayer
     tmp = Path(tempfile.mkdtemp(prefix="profileshift-bench-"))
     try:
         t0 = time.perf_counter()
@@ -234,11 +226,8 @@ def main(argv=None):
     finally:
         # the layers go before QGIS does (else a crash at exit)
         data = params = native_params = out = nat = None
-        gc.collect()
         shutil.rmtree(tmp, ignore_errors=True)
-        plugin.unload()
-        Processing.deinitialize()
-        app.exitQgis()
+        qgis_session.stop(app, plugin)
     return 0
 
 

@@ -96,14 +96,9 @@ def geometry_blobs(coords, kind, srs_id):
     ok = np.isfinite(xy).all(axis=(1, 2)) if n else np.zeros(0, bool)
     env = np.full((n, 4), np.nan)
     every = bool(ok.all())
-    if every:   # the usual case: no copies of the coordinates
-        env[:, 0], env[:, 1] = xy[:, :, 0].min(axis=1), xy[:, :, 0].max(axis=1)
-        env[:, 2], env[:, 3] = xy[:, :, 1].min(axis=1), xy[:, :, 1].max(axis=1)
-    elif ok.any():
-        env[ok, 0] = xy[ok, :, 0].min(axis=1)
-        env[ok, 1] = xy[ok, :, 0].max(axis=1)
-        env[ok, 2] = xy[ok, :, 1].min(axis=1)
-        env[ok, 3] = xy[ok, :, 1].max(axis=1)
+    rows = slice(None) if every else ok   # all rows: views, no copies of the coordinates
+    env[rows, 0], env[rows, 1] = xy[rows, :, 0].min(axis=1), xy[rows, :, 0].max(axis=1)
+    env[rows, 2], env[rows, 3] = xy[rows, :, 1].min(axis=1), xy[rows, :, 1].max(axis=1)
     header = [("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs_id", "<i4")]
     if kind != "point":
         header.append(("envelope", "<f8", (4,)))

@@ -81,12 +81,6 @@ class FittedStyle(StylePostProcessor):
             layer.importNamedStyle(doc)
             layer.triggerRepaint()
 
-    @classmethod
-    def create(cls, text):
-        pp = cls(text)
-        StylePostProcessor._alive.append(pp)
-        return pp
-
 
 def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.0, hi=100.0):
     """Write the requested result layers; returns the outputs dict.

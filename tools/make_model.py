@@ -11,10 +11,10 @@ exaggeration.  Outputs: benchmarks, vectors, significant (selected vectors).
 Usage: QT_QPA_PLATFORM=offscreen /usr/bin/python3 tools/make_model.py [OUT.model3]
 """
 
-import importlib
-import os
 import sys
 from pathlib import Path
+
+import qgis_session  # tools/, next to this script
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "resources" / "models" / "profileshift_significant_shifts.model3"
@@ -110,28 +110,15 @@ def build_model():
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     target = Path(argv[0]) if argv else DEFAULT_OUT
-    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from qgis.core import QgsApplication
-
-    app = QgsApplication([], False)
-    app.initQgis()
-    sys.path.append(os.path.join(QgsApplication.pkgDataPath(), "python", "plugins"))
-    from processing.core.Processing import Processing
-
-    Processing.initialize()
-    # the repository root is the plugin folder: load it so the child algorithms resolve
-    sys.path.insert(0, str(ROOT.parent))
-    plugin = importlib.import_module(ROOT.name).classFactory(None)
-    plugin.initProcessing()
+    app, plugin = qgis_session.start(ROOT)   # the child algorithms must resolve
     model = build_model()
     target.parent.mkdir(parents=True, exist_ok=True)
     if not model.toFile(str(target)):
         print("could not write %s" % target, file=sys.stderr)
         return 1
     print(target)
-    plugin.unload()
-    Processing.deinitialize()
-    app.exitQgis()
+    model = None
+    qgis_session.stop(app, plugin)
     return 0
 
 
