@@ -30,12 +30,12 @@ def build(tmp):
                             instrument_height_change_mm=165.3)
     fw.simulate(site, tmp, rng=rng, pointing_sigma_mm=0.002, geodetic_noise=True,
                 taping_noise=True)
-    from profileshift.survey import read_survey
+    from profileshift import read_survey
     return read_survey(Path(tmp) / "survey.toml")
 
 
 def main():
-    from profileshift.adjustment import reduce_adjusted
+    from profileshift.method.adjustment import reduce_adjusted
     with tempfile.TemporaryDirectory() as tmp:
         survey = build(tmp)
     nb = int((survey.ap_role == 2).sum())

@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from profileshift import gpkg, styles
-from profileshift.results import RESULT_COLUMNS, Results, _empty
+from profileshift.outputs import gpkg, styles
+from profileshift.method.results import RESULT_COLUMNS, Results, _empty
 
 
 def synthetic_results(n, seed=0):

@@ -25,9 +25,9 @@ import time
 
 import numpy as np
 
-from profileshift.reduction import reduce_survey
-from profileshift.survey import build_survey
-from profileshift.tables import RawTable
+from profileshift import reduce_survey
+from profileshift import build_survey
+from profileshift import RawTable
 
 F = 190.0
 
@@ -265,9 +265,11 @@ def main(argv=None):
     reduce_survey(s)                              # warm-up
     res = reduce_survey(s)
 
-    from profileshift import reduction as R
-    geo = R.geometry(s)
-    pm = R.pass_means(s)
+    from profileshift.method import camera as R
+    from profileshift.method.geometry import geometry
+    from profileshift.method.passes import pass_means
+    geo = geometry(s)
+    pm = pass_means(s)
     tg = np.flatnonzero(s.ap_role == 0)
     b = np.flatnonzero(s.ap_role == 2)
     ga = s.ap_alignment

@@ -16,8 +16,8 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core import accuracy_plan
-from ..core.errors import SurveyError
+from ..core.input.errors import SurveyError
+from ..core.method import accuracy_plan
 from .common import (
     Canceled,
     ProfileShiftAlgorithm,

@@ -12,9 +12,10 @@ from qgis.core import (
     QgsProcessingParameterString,
 )
 
-from ..core import reduction, survey as core_survey
-from ..core.errors import SurveyError
-from ..core.tables import RawTable
+from ..core.input import survey as core_survey
+from ..core.input.errors import SurveyError
+from ..core.input.tables import RawTable
+from ..core.method.dispatch import reduce_survey
 from .common import (
     Canceled,
     ProfileShiftAlgorithm,
@@ -247,7 +248,7 @@ def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=Non
         "%.9f to %.9f (%d alignments)" % (ks.min(), ks.max(), ks.size)))
     if feedback.isCanceled():
         raise Canceled()
-    results = reduction.reduce_survey(survey, method=method, grid_scale=k,
+    results = reduce_survey(survey, method=method, grid_scale=k,
                                       progress=progress_callback(feedback, 20, 50))
     add_lineage(results)
     for w in results.meta.get("warnings", []):

@@ -14,9 +14,9 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core import frames
-from ..core.errors import SurveyError
-from ..core.tables import RawTable
+from ..core.input.errors import SurveyError
+from ..core.input.tables import RawTable
+from ..core.method import frames
 from .common import (
     CHUNK,
     Canceled,

@@ -18,9 +18,11 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core import frames, gridscale, layers
-from ..core.errors import SurveyError
-from ..core.tables import RawTable
+from ..core.input import gridscale
+from ..core.input.errors import SurveyError
+from ..core.input.tables import RawTable
+from ..core.method import frames
+from ..core.outputs import layers
 from .common import (
     CHUNK,
     Canceled,

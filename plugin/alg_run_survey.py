@@ -7,8 +7,8 @@ from qgis.core import (
     QgsProcessingParameterFile,
 )
 
-from ..core import survey as core_survey
-from ..core.errors import SurveyError
+from ..core.input import survey as core_survey
+from ..core.input.errors import SurveyError
 from .alg_benchmark_shifts import reduce_and_write
 from .common import Canceled, ProfileShiftAlgorithm, bulk_work, check_projected_metres
 from .result_layers import HELP_OUTPUTS, add_output_parameters

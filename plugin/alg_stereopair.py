@@ -27,8 +27,9 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core import stereo
-from ..core.errors import SurveyError
+from ..core.input.errors import SurveyError
+from ..core.input.stereopair import stereopair_table_from_raw
+from ..core.method import stereo
 from .common import (
     Canceled,
     ProfileShiftAlgorithm,
@@ -263,7 +264,7 @@ of the base frame, with no CRS.</li>
         feedback.setProgress(20)
         if feedback.isCanceled():
             raise Canceled()
-        st = stereo.stereopair_table_from_raw(
+        st = stereopair_table_from_raw(
             table, columns=cols, base_m=num[self.BASE], f1_mm=num[self.FOCAL1],
             f2_mm=num[self.FOCAL2] or None, alpha1=math.radians(num[self.ALPHA1]),
             alpha2=math.radians(num[self.ALPHA2]), Fx1=num[self.FX1], Fz1=num[self.FZ1],

@@ -33,9 +33,10 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QCoreApplication, QVariant
 from qgis.PyQt.QtGui import QIcon
 
-from ..core import gpkg_fill, gridscale
-from ..core.errors import SurveyError
-from ..core.tables import RawTable, TextCodes, factorize
+from ..core.input import gridscale
+from ..core.input.errors import SurveyError
+from ..core.input.tables import RawTable, TextCodes, factorize
+from ..core.outputs import gpkg_fill
 
 PLUGIN_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ICON_PATH = os.path.join(PLUGIN_DIR, "resources", "icon.svg")

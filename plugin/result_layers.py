@@ -14,8 +14,8 @@ from qgis.core import (
 )
 from qgis.PyQt.QtXml import QDomDocument
 
-from ..core import gpkg as core_layers
-from ..core import styles as core_styles
+from ..core.outputs import gpkg as core_layers
+from ..core.outputs import styles as core_styles
 from .common import Canceled, StylePostProcessor, fields_for, write_layer
 
 EXAGGERATION = "EXAGGERATION"

@@ -20,8 +20,8 @@ def reduce_site(site, out_dir, method="rigorous", grid_scale=1.0, **sim):
 
     Returns (results, truth, survey).
     """
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     truth = fw.simulate(site, out_dir, **sim)
@@ -40,5 +40,5 @@ def errors_vs_truth(res, truth, roles=("benchmark",)):
 
 @pytest.fixture
 def demo_path():
-    from profileshift.cli import demo_survey_path
+    from profileshift import demo_survey_path
     return demo_survey_path()

@@ -4,8 +4,8 @@ planned alignment are the reduction's mp_dX/mp_dZ for that geometry."""
 import numpy as np
 import pytest
 
-from profileshift.accuracy_plan import plan, plan_controls, points_along
-from profileshift.gridscale import combined_factor, site_centre
+from profileshift.method.accuracy_plan import plan, plan_controls, points_along
+from profileshift.input.gridscale import combined_factor, site_centre
 
 S = (351240.0, 5421830.0, 612.4)
 O = (351100.0, 5421500.0, 580.0)
@@ -63,7 +63,7 @@ def test_plan_controls_reports_every_candidate():
 
 def test_combined_factor_matches_pyproj_site_factors():
     pytest.importorskip("pyproj")
-    from profileshift.crs import site_factors
+    from profileshift.input.crs import site_factors
     import pyproj
     c = pyproj.CRS("EPSG:32635")
     fac = pyproj.Proj(c).get_factors(27.3, 48.9)

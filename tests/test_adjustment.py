@@ -74,8 +74,8 @@ def multi_site(rng, J, n_ctl=None, nb=1, ori=1e-4, template=None):
 
 
 def run(site, path, methods=("adjusted",), rng=None, **sim):
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
     truth = fw.simulate(site, path, rng=rng, **sim)
     s = read_survey(Path(path) / "survey.toml")
     return [reduce_survey(s, method=m) for m in methods], truth, s
@@ -119,7 +119,7 @@ def test_exact_without_noise(tmp_path, controls):
 @pytest.fixture(scope="module")
 def coverage_sample(tmp_path_factory):
     """36 surveys x 56 alignments, one benchmark each: 2016 independent benchmarks."""
-    from profileshift.shift_significance import add_significance
+    from profileshift.method.shift_significance import add_significance
     rng = np.random.default_rng(7)
     base = tmp_path_factory.mktemp("coverage")
     es, Cs, dmap, Qmap, vf, nctl = [], [], [], [], [], []
@@ -132,7 +132,7 @@ def coverage_sample(tmp_path_factory):
         tE = np.array([[truth.benchmarks[b][k] for k in ("dE_mm", "dN_mm", "dH_mm")]
                        for b in res["id"][i]])
         dmap.append(np.stack([res["dE_mm"][i], res["dN_mm"][i], res["dH_mm"][i]], -1) - tE)
-        from profileshift.shift_significance import covariance_map
+        from profileshift.method.shift_significance import covariance_map
         Qmap.append(covariance_map(res)[1][i])
         vf += [a["adjustment"]["variance_factor"] for a in res.meta["alignments"]]
         nctl += [len(a["adjustment"]["controls_used"]) for a in res.meta["alignments"]]
@@ -154,8 +154,8 @@ def test_one_sigma_intervals_cover_at_0683(coverage_sample):
 @pytest.mark.parametrize("conf", [0.3935, 0.95])
 def test_error_ellipses_cover_at_their_confidence(coverage_sample, conf):
     """Horizontal errors in the map frame inside the ellipse of cov_EE/EN/NN."""
-    from profileshift.significance import error_ellipse
-    from profileshift.stats import chi2_ppf
+    from profileshift.statistics.significance import error_ellipse
+    from profileshift.statistics.distributions import chi2_ppf
     d, Q = coverage_sample["dmap"][:, :2], coverage_sample["Qmap"][:, :2, :2]
     a, b, az = error_ellipse(Q, conf=conf)
     t = np.radians(az)                                   # major axis direction (E, N)
@@ -170,7 +170,7 @@ def test_error_ellipses_cover_at_their_confidence(coverage_sample, conf):
 
 def test_false_alarm_rate_of_the_3d_test(coverage_sample):
     """The error vector tested as a shift: 'moving' at alpha = 0.05 in 5 % of cases."""
-    from profileshift.significance import displacement_test
+    from profileshift.statistics.significance import displacement_test
     r = displacement_test(coverage_sample["dmap"], coverage_sample["Qmap"], alpha=0.05)
     assert abs(r.moving.mean() - 0.05) < 0.015, r.moving.mean()
 
@@ -271,8 +271,8 @@ def _four_control_site(rng):
 
 @pytest.mark.parametrize("bad,component", [("B3", "dH_mm"), ("B1", "dE_mm")])
 def test_data_snooping_names_the_control_with_a_gross_geodetic_error(tmp_path, bad, component):
-    from profileshift.adjustment import reduce_adjusted
-    from profileshift.survey import read_survey
+    from profileshift.method.adjustment import reduce_adjusted
+    from profileshift import read_survey
     rng = np.random.default_rng(9)
     site = _four_control_site(rng)
     fw.simulate(site, tmp_path, rng=rng, **NOISE)
@@ -309,10 +309,10 @@ def test_data_snooping_names_the_control_with_a_gross_geodetic_error(tmp_path, b
 
 def test_covariance_consistent_across_frames(demo_path):
     """T of the horizontal and 3D shift is the same in alignment, common and map frames."""
-    from profileshift.reduction import reduce_survey
-    from profileshift.shift_significance import add_significance
-    from profileshift.significance import quadratic_form
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift.method.shift_significance import add_significance
+    from profileshift.statistics.significance import quadratic_form
+    from profileshift import read_survey
     res = add_significance(reduce_survey(read_survey(demo_path), method="adjusted"))
     b = np.flatnonzero(res["role"] == "benchmark")
     c = res.columns
@@ -334,11 +334,11 @@ def test_covariance_consistent_across_frames(demo_path):
 
 @pytest.mark.parametrize("method", ["rigorous", "paper", "adjusted"])
 def test_significance_columns_for_every_method(demo_path, method):
-    from profileshift.reduction import reduce_survey
-    from profileshift.shift_significance import SIGNIFICANCE_COLUMNS, add_significance
-    from profileshift.significance import error_ellipse
-    from profileshift.stats import chi2_ppf
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift.method.shift_significance import SIGNIFICANCE_COLUMNS, add_significance
+    from profileshift.statistics.significance import error_ellipse
+    from profileshift.statistics.distributions import chi2_ppf
+    from profileshift import read_survey
     res = add_significance(reduce_survey(read_survey(demo_path), method=method), alpha=0.05,
                            conf=0.95)
     for col in SIGNIFICANCE_COLUMNS:
@@ -360,8 +360,9 @@ def test_significance_columns_for_every_method(demo_path, method):
 
 
 def test_method_adjusted_is_a_survey_option(tmp_path):
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import METHODS, read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
+    from profileshift.input.model import METHODS
     assert "adjusted" in METHODS
     rng = np.random.default_rng(2)
     site = fw.random_site(rng, n_benchmarks=3)

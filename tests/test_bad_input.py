@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from profileshift.cli import demo_survey_path, main
+from profileshift import demo_survey_path
+from profileshift.commands.main import main
 
 
 @pytest.fixture

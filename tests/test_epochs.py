@@ -21,12 +21,12 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import forward as fw  # noqa: E402
 
-from profileshift.cli import main  # noqa: E402
-from profileshift.epochs import (build_epoch_survey, read_epoch_survey,  # noqa: E402
-                                 reduce_epochs, trend)
-from profileshift.errors import SurveyError  # noqa: E402
-from profileshift.survey import read_survey  # noqa: E402
-from profileshift.tables import RawTable  # noqa: E402
+from profileshift.commands.main import main  # noqa: E402
+from profileshift.input.epoch_survey import build_epoch_survey, read_epoch_survey  # noqa: E402
+from profileshift.method.epochs import reduce_epochs, trend  # noqa: E402
+from profileshift.input.errors import SurveyError  # noqa: E402
+from profileshift import read_survey  # noqa: E402
+from profileshift.input.tables import RawTable  # noqa: E402
 
 REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata"
 
@@ -156,7 +156,7 @@ def test_exact_five_epochs_noise_free(tmp_path):
             assert s["dX_mm"][i] == pytest.approx(dX, abs=2e-3)
             assert s["dZ_mm"][i] == pytest.approx(dZ, abs=2e-3)
     # the exact parabola: velocity at the reference epoch and acceleration exactly
-    from profileshift.epochs import SERIES_COMPONENTS  # noqa: F401
+    from profileshift.method.epochs import SERIES_COMPONENTS  # noqa: F401
     T = 5
     for b in ("B2", "B3"):
         m = s["id"] == b
@@ -457,7 +457,7 @@ def test_hornbergl_epochs_velocities():
 def test_pairs_csv_carries_the_format_columns_per_pair(tmp_path):
     """FORMAT.md: every output carries the result columns per benchmark and epoch pair."""
     import csv as _csv
-    from profileshift.cli import main
+    from profileshift.commands.main import main
     assert main(["epochs", "--demo", "-o", str(tmp_path), "-q", "--no-pictures",
                  "--no-layers"]) == 0
     rows = list(_csv.DictReader(open(tmp_path / "pairs.csv")))

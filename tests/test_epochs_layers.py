@@ -10,10 +10,10 @@ import pytest
 pyogrio = pytest.importorskip("pyogrio")
 pyproj = pytest.importorskip("pyproj")
 
-from profileshift import layers as L  # noqa: E402
-from profileshift.cli import main  # noqa: E402
-from profileshift.epochs_layers import EPOCH_LAYER_NAMES  # noqa: E402
-from profileshift.styles import read_layer_styles, read_qml  # noqa: E402
+from profileshift.outputs import layers as L  # noqa: E402
+from profileshift.commands.main import main  # noqa: E402
+from profileshift.outputs.epochs_layers import EPOCH_LAYER_NAMES  # noqa: E402
+from profileshift.outputs.styles import read_layer_styles, read_qml  # noqa: E402
 
 DATES = ["1977-10-05", "1978-03-21", "1978-10-12", "1979-04-18"]
 
@@ -168,7 +168,7 @@ def test_qml_files(name, geom):
 
 
 def test_lineage_and_scale(tmp_path):
-    from profileshift.gpkg import read_lineage
+    from profileshift.outputs.gpkg import read_lineage
     out = tmp_path / "o"
     assert main(["epochs", "--demo", "-o", str(out), "-q", "--scale", "20",
                  "--no-pictures"]) == 0
@@ -191,7 +191,7 @@ def test_lineage_and_scale(tmp_path):
 
 
 def test_failed_gpkg_leaves_nothing(tmp_path, monkeypatch, capsys):
-    from profileshift import epochs_layers
+    from profileshift.outputs import epochs_layers
     out = tmp_path / "o"
 
     def broken(path, *a, **k):

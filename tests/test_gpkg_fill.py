@@ -7,7 +7,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from profileshift import gpkg_fill
+from profileshift.outputs import gpkg_fill
 
 pyogrio = pytest.importorskip("pyogrio")
 shapely = pytest.importorskip("shapely")

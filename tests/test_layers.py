@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from profileshift import layers as L
-from profileshift import styles
+from profileshift.outputs import layers as L
+from profileshift.outputs import styles
 
 
 def test_layers_is_numpy_only():
-    code = ("import sys, profileshift.layers, profileshift.styles; "
+    code = ("import sys, profileshift.outputs.layers, profileshift.outputs.styles; "
             "bad = [m for m in ('shapely', 'geopandas', 'pyogrio', 'matplotlib', 'pyproj', "
             "'pandas') if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -110,7 +110,8 @@ def test_variance_along():
 
 
 def test_alignment_and_profile_lines_from_demo_meta():
-    from profileshift.cli import demo_survey_path, load_and_reduce
+    from profileshift import demo_survey_path
+    from profileshift.commands.run import load_and_reduce
     survey, res = load_and_reduce(demo_survey_path())
     coords, attrs = L.alignment_lines(res.meta)
     assert attrs["id"] == ["A1", "A2"]
@@ -134,7 +135,7 @@ def test_alignment_and_profile_lines_from_demo_meta():
 def test_convergence_sign_true_azimuth():
     """true azimuth = grid azimuth + convergence (checked against pyproj directly)."""
     pyproj = pytest.importorskip("pyproj")
-    from profileshift.crs import site_report
+    from profileshift.input.crs import site_report
     t = pyproj.Transformer.from_crs("EPSG:4326", "EPSG:32635", always_xy=True)
     e0, n0 = t.transform(28.0, 49.0)
     e1, n1 = t.transform(28.0, 49.001)             # true north from the point

@@ -25,8 +25,10 @@ pyproj = pytest.importorskip("pyproj")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import forward  # noqa: E402
 
-from profileshift import cli, layers as L, styles  # noqa: E402
-from profileshift.cli import demo_survey_path, load_and_reduce, main  # noqa: E402
+from profileshift.outputs import layers as L, styles  # noqa: E402
+from profileshift import demo_survey_path
+from profileshift.commands.main import main
+from profileshift.commands.run import load_and_reduce  # noqa: E402
 
 LAYERS = {"benchmarks": "Point", "vectors": "LineString", "ellipses": "Polygon",
           "alignments": "LineString", "profiles": "LineString"}
@@ -90,7 +92,7 @@ def test_benchmarks_layer_columns_and_lineage(demo_out):
     np.testing.assert_allclose(df.geometry.x, res["E_m"], atol=1e-6)
     np.testing.assert_allclose(df.geometry.y, res["N_m"], atol=1e-6)
     np.testing.assert_allclose(df.dE_mm, res["dE_mm"], atol=1e-9)
-    from profileshift.gpkg import read_lineage
+    from profileshift.outputs.gpkg import read_lineage
     lin = read_lineage(out / "results.gpkg")
     assert lin["epochs"] == ["1977-10-05", "1978-03-21"]
     assert "convergence_deg" in lin["crs_site"] and lin["exaggeration"] > 0
@@ -281,7 +283,7 @@ def test_unwritable_output_folder(tmp_path, capsys):
 def test_full_disk_leaves_previous_outputs(tmp_path, capsys, monkeypatch):
     assert run_cli(["demo", "-o", tmp_path, "-q"], capsys)[0] == 0
     before = digest(tmp_path)
-    from profileshift import gpkg, pictures
+    from profileshift.outputs import gpkg, pictures
 
     def full_disk(path):
         with open(path, "wb") as fh:            # half a file, then the disk is full
@@ -331,7 +333,8 @@ def test_verbose_reports_grid_azimuth_and_convergence(tmp_path, capsys):
 
 
 def test_progress_bar_only_on_terminal(capsys):
-    from profileshift.outputs import _Bar, progress_bar
+    from profileshift.commands.options import progress_bar
+    from profileshift.outputs.progress import ProgressBar as _Bar
 
     class A:
         quiet = False
@@ -358,7 +361,7 @@ def _tmerc(k0):
 def test_scale_factor_gives_same_ground_shifts(tmp_path, capsys):
     """The same site in a CRS with k0 = 0.9996 and with k0 = 1 (at the central
     meridian): the same ground shifts to 0.01 mm; grid shifts differ by the factor."""
-    from profileshift.crs import site_factors
+    from profileshift.input.crs import site_factors
     shifts = {"B1": (3.0, -2.0, 1.0), "B2": (-180.0, 240.0, -60.0), "B3": (250.0, 90.0, 40.0),
               "O": (12.0, -8.0, 3.0), "S": (-5.0, 4.0, 2.0)}
     E0, N0, H0 = 500020.0, 5430000.0, 900.0
@@ -407,7 +410,7 @@ def slow(*a, **k):
     open(marker, "w").write("writing")
     time.sleep(60)                    # ... and we are killed here
 pyogrio.write_dataframe = slow
-from profileshift.cli import main
+from profileshift.commands.main import main
 sys.exit(main(sys.argv[2:]))
 """
 
@@ -442,7 +445,8 @@ def test_extra_benchmark_columns_are_carried_to_every_output(tmp_path):
     import csv as _csv
     import shutil as _sh
     import pyogrio
-    from profileshift.cli import demo_survey_path, main
+    from profileshift import demo_survey_path
+    from profileshift.commands.main import main
     src = tmp_path / "s"
     _sh.copytree(os.path.dirname(demo_survey_path()), src)
     rows = list(_csv.reader(open(src / "benchmarks.csv")))

@@ -87,7 +87,7 @@ benchmarks = "benchmarks.csv"
 geodetic = "geodetic.csv"
 ''')
     out = d / "out"
-    from profileshift.cli import main
+    from profileshift.commands.main import main
     assert main(["run", str(d / "survey.toml"), "-o", str(out), "-q"]) == 0
     return d, out, expect, crs, (d0, d1)
 

@@ -1,4 +1,4 @@
-"""Validation of profileshift.significance on published real monitoring data.
+"""Validation of profileshift.statistics.significance on published real monitoring data.
 
 The data live in ../shared/realdata (see SOURCES.txt there) and are not part
 of the repository; the tests are skipped when the folder is absent.
@@ -13,9 +13,10 @@ of the repository; the tests are skipped when the folder is absent.
 from pathlib import Path
 
 import numpy as np
+import pyproj
 import pytest
 
-from profileshift import geodesy, significance as sg, stats
+from profileshift.statistics import distributions as stats, significance as sg
 
 REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata"
 
@@ -82,6 +83,23 @@ def test_hannover_pooled_close(hannover):
 # DefAn GNSS sample (Konya)
 # ---------------------------------------------------------------------------
 
+GEOCENTRIC_GRS80 = "+proj=geocent +ellps=GRS80 +units=m"
+
+
+def ecef_to_enu_delta(d_mm, ref_xyz):
+    """ECEF differences (mm) as local east, north, up (mm) at each reference point:
+    PROJ's topocentric conversion of the two ends (it is affine, so the difference
+    of the ends is the rotated difference)."""
+    out = []
+    for d, r in zip(np.asarray(d_mm, float), np.asarray(ref_xyz, float)):
+        topo = pyproj.Transformer.from_pipeline(
+            f"+proj=topocentric +ellps=GRS80 +X_0={float(r[0])!r} +Y_0={float(r[1])!r} +Z_0={float(r[2])!r}")
+        e0, n0, u0 = topo.transform(*r)
+        e1, n1, u1 = topo.transform(*(r + d / 1000.0))
+        out.append([(e1 - e0) * 1000.0, (n1 - n0) * 1000.0, (u1 - u0) * 1000.0])
+    return np.array(out)
+
+
 @pytest.fixture(scope="module")
 def defan():
     base = REALDATA / "defan_gnss_konya"
@@ -114,7 +132,7 @@ def defan():
     D = dfin.reshape(-1, 3)
     blocks = np.array([qfin[3 * i:3 * i + 3, 3 * i:3 * i + 3] for i in range(len(names))]) * m02
     res = sg.displacement_test(D, blocks, alpha=0.05, dof=f)
-    enu = geodesy.ecef_to_enu_delta(D, x1)
+    enu = ecef_to_enu_delta(D, x1)
     return dict(names=names, rep=rep, D=D, res=res, enu=enu, iterations=iterations,
                 unstable=unstable, f=f)
 
@@ -160,7 +178,9 @@ def test_defan_chi2_equivalent(defan):
 def test_geodetic_position_matches_bernese():
     # the .OUT file prints latitude/longitude of OBJ1: 38.0221973, 32.5055418 deg
     e1 = rr.read_bernese_out(REALDATA / "defan_gnss_konya" / "F1_162080.OUT")
-    lat, lon, h = geodesy.ecef_to_geodetic(np.array(e1["coords"]["OBJ1"]))
-    assert abs(np.degrees(lat) - 38.0221973) < 1e-7
-    assert abs(np.degrees(lon) - 32.5055418) < 1e-7
+    tr = pyproj.Transformer.from_crs(GEOCENTRIC_GRS80, "+proj=longlat +ellps=GRS80",
+                                     always_xy=True)
+    lon, lat, h = tr.transform(*e1["coords"]["OBJ1"])
+    assert abs(lat - 38.0221973) < 1e-7
+    assert abs(lon - 32.5055418) < 1e-7
     assert abs(h - 1204.57958) < 1e-4

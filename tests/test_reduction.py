@@ -58,8 +58,8 @@ def test_rigorous_with_known_focal_change_and_no_control(tmp_path):
 
 
 def test_paper_agrees_with_rigorous_on_the_bundled_example(demo_path):
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
     s = read_survey(demo_path)
     rig = reduce_survey(s, method="rigorous")
     pap = reduce_survey(s, method="paper")
@@ -72,8 +72,8 @@ def test_demo_against_its_truth_within_the_apriori_errors(demo_path):
     """The shipped demo has realistic noise: errors stay within 3 mp."""
     import csv
     from conftest import HERE
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
     truth = {r["id"]: r for r in csv.DictReader(open(HERE / "data" / "demo_truth.csv"))}
     res = reduce_survey(read_survey(demo_path))
     b = np.flatnonzero(res["role"] == "benchmark")
@@ -268,8 +268,8 @@ def test_apriori_errors_match_monte_carlo(tmp_path):
 # frames
 
 def test_common_line_and_map_components(demo_path):
-    from profileshift.reduction import reduce_survey
-    from profileshift.survey import read_survey
+    from profileshift import reduce_survey
+    from profileshift import read_survey
     res = reduce_survey(read_survey(demo_path))
     # magnitude is frame independent; common-line and map agree
     h_common = np.hypot(res["d_across_common_mm"], res["d_along_common_mm"])

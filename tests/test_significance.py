@@ -1,11 +1,11 @@
-"""Synthetic tests of profileshift.significance and profileshift.geodesy."""
+"""Synthetic tests of profileshift.statistics.significance."""
 
 import math
 
 import numpy as np
 import pytest
 
-from profileshift import geodesy, significance as sg, stats
+from profileshift.statistics import distributions as stats, significance as sg
 
 
 def _random_cov(rng, n, p):
@@ -137,41 +137,9 @@ def test_iwst_finds_the_moved_point():
     assert 1 <= it <= 20
 
 
-def test_geodesy_roundtrip_and_rotation():
-    a, f = geodesy.GRS80_A, 1 / geodesy.GRS80_INV_F
-    e2 = f * (2 - f)
-    lat = np.radians(np.array([38.02, -45.0, 0.0, 89.9, 10.0]))
-    lon = np.radians(np.array([32.5, -120.0, 0.0, 45.0, 179.0]))
-    h = np.array([1204.6, -30.0, 0.0, 2500.0, 8000.0])
-    N = a / np.sqrt(1 - e2 * np.sin(lat) ** 2)
-    xyz = np.stack([(N + h) * np.cos(lat) * np.cos(lon), (N + h) * np.cos(lat) * np.sin(lon),
-                    (N * (1 - e2) + h) * np.sin(lat)], axis=-1)
-    la, lo, hh = geodesy.ecef_to_geodetic(xyz)
-    assert np.allclose(la, lat, atol=1e-14) and np.allclose(lo, lon, atol=1e-14)
-    assert np.allclose(hh, h, atol=1e-6)
-    R = geodesy.enu_rotation(la, lo)
-    assert np.allclose(R @ np.swapaxes(R, -1, -2), np.eye(3), atol=1e-14)
-    # up is the ellipsoid normal: a small step along +h gives dU = step
-    up = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)
-    assert np.allclose(geodesy.ecef_to_enu_delta(0.01 * up, xyz), [[0, 0, 0.01]] * 5, atol=1e-15)
-    C = np.diag([1.0, 2.0, 3.0])
-    Ce = geodesy.ecef_to_enu_covariance(np.broadcast_to(C, (5, 3, 3)), xyz)
-    assert np.allclose(np.trace(Ce, axis1=1, axis2=2), 6.0)
-
-
-def test_pyproj_cross_check_enu():
-    pyproj = pytest.importorskip("pyproj")
-    tr = pyproj.Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
-    xyz = np.array([4243567.00431, 2704027.40407, 3908127.17313])
-    lon, lat, h = tr.transform(*xyz)
-    la, lo, hh = geodesy.ecef_to_geodetic(xyz, inv_f=298.257223563)   # EPSG:4979 is WGS 84
-    assert abs(np.degrees(la) - lat) < 1e-10 and abs(np.degrees(lo) - lon) < 1e-10
-    assert abs(hh - h) < 1e-5
-
-
 def test_largest_eigenvalue_closed_form_against_eigvalsh():
     """The closed form used for the MDD equals LAPACK's, degenerate cases included."""
-    from profileshift.significance import largest_eigenvalue
+    from profileshift.statistics.significance import largest_eigenvalue
     rng = np.random.default_rng(7)
     A = rng.normal(size=(20000, 3, 3))
     Q = A @ np.swapaxes(A, 1, 2)
@@ -191,7 +159,7 @@ def test_largest_eigenvalue_closed_form_against_eigvalsh():
 
 
 def test_quadratic_form_closed_form_against_solve():
-    from profileshift.significance import quadratic_form
+    from profileshift.statistics.significance import quadratic_form
     rng = np.random.default_rng(3)
     for p in (1, 2, 3):
         A = rng.normal(size=(5000, p, p))

@@ -8,7 +8,7 @@ import sys
 
 CODE = """
 import sys
-from profileshift.cli import main
+from profileshift.commands.main import main
 try:
     main(['--help'])
 except SystemExit:

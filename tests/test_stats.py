@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from profileshift import stats as S
+from profileshift.statistics import distributions as S
 
 # (description, computed-by, reference, absolute tolerance)
 # Sources: Student t and chi-square tables, e.g. Abramowitz & Stegun (1964)

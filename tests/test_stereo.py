@@ -1,4 +1,4 @@
-"""Tests of profileshift.stereo against an exact forward model written here.
+"""Tests of profileshift.method.stereo against an exact forward model written here.
 
 The forward model is independent of core/stereo.py: full rotation matrices,
 collinearity projection, and the orientation corrections Fx, Fz taken as the
@@ -9,12 +9,13 @@ levelled by the roll.
 import numpy as np
 import pytest
 
-from profileshift.errors import SurveyError
-from profileshift.stereo import (
+from profileshift.input.errors import SurveyError
+from profileshift.input.stereopair import read_stereopair_table
+from profileshift.method.stereo import (
     intersect_stereopair,
     intersect_stereopair_approx,
+    intersect_table,
     orientation_corrections,
-    read_stereopair_table,
     stereo_to_map,
     stereopair_accuracy,
     stereopair_accuracy_normal,
@@ -372,7 +373,7 @@ def test_read_table_and_intersect(tmp_path):
     assert t.ids == ["A", "B"]
     np.testing.assert_allclose(t.x2_mm, [1.0, 1.0])
     np.testing.assert_allclose(t.p_mm, [3.0, 1.0])
-    X, Y, Z = t.intersect()
+    X, Y, Z = intersect_table(t)
     np.testing.assert_allclose(Y, [500.0, 1500.0])
     np.testing.assert_allclose(X, [20.0, 30.0])
 

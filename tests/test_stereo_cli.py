@@ -11,12 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from profileshift.cli import main
-from profileshift.stereo import (
-    DEFAULT_PRECISIONS,
-    read_stereopair_table,
-    stereopair_accuracy,
-)
+from profileshift.commands.main import main
+from profileshift.input.stereopair import read_stereopair_table
+from profileshift.method.stereo import DEFAULT_PRECISIONS, intersect_table, stereopair_accuracy
 
 # -- forward model: tests/stereo_forward.py (shared with test_stereo.py) -----------
 
@@ -152,7 +149,7 @@ def test_georeferencing(tmp_path, capsys):
 
 def test_crs_gives_the_grid_factor_at_the_station(tmp_path, capsys):
     pytest.importorskip("pyproj")
-    from profileshift.crs import site_factors
+    from profileshift.input.crs import site_factors
     _, _, P, img = scene(seed=5, n=4)
     table = write_table(tmp_path / "pair.csv", list("abcd"), *img)
     E0, N0, H0 = 300000.0, 5500000.0, 800.0
@@ -271,9 +268,9 @@ def test_missing_table_and_output_onto_the_input(tmp_path, capsys):
 
 def test_reader_with_renamed_columns():
     """stereopair_table_from_raw (the plugin's door) names the table's columns."""
-    from profileshift.errors import SurveyError
-    from profileshift.stereo import stereopair_table_from_raw
-    from profileshift.tables import RawTable
+    from profileshift.input.errors import SurveyError
+    from profileshift.input.stereopair import stereopair_table_from_raw
+    from profileshift.input.tables import RawTable
     t = RawTable.from_rows("layer", ["pt", "xl", "zl", "xr", "zr"],
                            [["A", 2.0, 1.0, 1.0, 1.0], ["B", "2", "1", "bad", "1"]], [7, 9])
     with pytest.raises(SurveyError) as info:
@@ -284,6 +281,6 @@ def test_reader_with_renamed_columns():
     st = stereopair_table_from_raw(t, columns={"id": "pt", "x1_mm": "xl", "z1_mm": "zl",
                                                "x2_mm": "xr", "z2_mm": "zr"},
                                    base_m=10.0, f1_mm=50.0)
-    X, Y, Z = st.intersect()
+    X, Y, Z = intersect_table(st)
     np.testing.assert_allclose(Y, [500.0, 1000.0])
     assert read_stereopair_table  # the CSV door is the same reader

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from profileshift.errors import SurveyError
-from profileshift.tables import RawTable
+from profileshift.input.errors import SurveyError
+from profileshift.input.tables import RawTable
 
 HEADER = ["id", "n", "x", "s", "mixed"]
 COLUMNS = {
@@ -170,7 +170,7 @@ def _coded(cells, split=1):
     """``cells`` as TextCodes in ``split`` parts: per part the distinct cells
     in reverse sorted order (not that of the rows), repeated across parts,
     with unused labels (as a bulk reader may hand them over)."""
-    from profileshift.tables import TextCodes
+    from profileshift.input.tables import TextCodes
     parts = []
     for chunk in np.array_split(np.arange(len(cells)), split):
         part = [cells[i] for i in chunk]
@@ -210,7 +210,7 @@ def test_text_codes_are_the_cells(split):
 
 
 def test_text_codes_refuse_codes_outside_the_labels():
-    from profileshift.tables import TextCodes
+    from profileshift.input.tables import TextCodes
     with pytest.raises(ValueError):
         TextCodes([0, 2], ["a", "b"])
     with pytest.raises(ValueError):
@@ -223,7 +223,7 @@ def test_text_codes_refuse_codes_outside_the_labels():
 
 
 def test_rows_with_headers_equal_after_stripping():
-    from profileshift.tables import TextCodes
+    from profileshift.input.tables import TextCodes
     ref = RawTable.from_rows("t", ["a", "a ", "n", "n "], [["x", "y", 1.0, 2]])
     t = RawTable.from_columns("t", [("a", TextCodes([0], ["x"])), ("a ", TextCodes([0], ["y"])),
                                     ("n", np.array([1.0])), ("n ", np.array([2]))])

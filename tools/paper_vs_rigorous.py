@@ -22,8 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import forward as fw  # noqa: E402
-from profileshift.reduction import reduce_survey  # noqa: E402
-from profileshift.survey import read_survey  # noqa: E402
+from profileshift import reduce_survey  # noqa: E402
+from profileshift import read_survey  # noqa: E402
 
 D = 250.0
 SLOPES = (0.0, 0.05, 0.10)

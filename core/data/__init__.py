@@ -1,0 +1,18 @@
+"""Data shipped with the package: the example surveys and the QGIS styles."""
+
+import os
+
+__all__ = ["demo_survey_path", "demo_epochs_path", "STYLE_DIR"]
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+STYLE_DIR = os.path.join(HERE, "styles")
+
+
+def demo_survey_path():
+    """Path of the example survey (format profileshift/1)."""
+    return os.path.join(HERE, "demo", "survey.toml")
+
+
+def demo_epochs_path():
+    """Path of the four-series example survey (format profileshift/2)."""
+    return os.path.join(HERE, "demo_epochs", "survey.toml")

@@ -7,8 +7,9 @@ from pathlib import Path
 from plugin_harness import PLUGIN_NAME
 
 
-def core():
-    return importlib.import_module(PLUGIN_NAME + ".core")
+def core(module=None):
+    """The plugin's copy of the core package, or one of its modules (``"outputs.gpkg"``)."""
+    return importlib.import_module(PLUGIN_NAME + ".core" + ("." + module if module else ""))
 
 
 def demo_dir():

@@ -2,6 +2,7 @@
 layers, gives the standalone core's numbers (to 1e-9 mm); bad input gives the
 CLI's one-line message; a cancel leaves no output; outputs carry the styles."""
 
+import importlib
 import math
 import shutil
 
@@ -35,8 +36,8 @@ TOL = 1e-9
 
 def reference(grid_scale=1.0, method=None):
     c = core()
-    survey = c.survey.read_survey(demo_dir() / "survey.toml")
-    return c.reduction.reduce_survey(survey, method=method, grid_scale=grid_scale), survey
+    survey = c.read_survey(demo_dir() / "survey.toml")
+    return c.reduce_survey(survey, method=method, grid_scale=grid_scale), survey
 
 
 def assert_columns_equal(layer, results, names=None):
@@ -81,7 +82,7 @@ def test_benchmark_shifts_equal_the_core(shifts):
 
 def test_benchmark_shifts_layers_equal_the_core_layers(shifts):
     out, res, _ = shifts
-    tables = core().gpkg.layer_tables(res, exaggeration=500.0)
+    tables = core("outputs.gpkg").layer_tables(res, exaggeration=500.0)
     for key, name in (("VECTORS", "vectors"), ("ELLIPSES", "ellipses"),
                       ("ALIGNMENTS", "alignments"), ("PROFILES", "profiles")):
         layer = out[key]
@@ -102,10 +103,9 @@ def test_benchmark_shifts_layers_equal_the_core_layers(shifts):
 def test_automatic_grid_scale_is_the_clis(run_algorithm):
     pytest.importorskip("pyproj")
     c = core()
-    import importlib
-    cli = importlib.import_module(c.__name__ + ".cli")
-    survey = c.survey.read_survey(demo_dir() / "survey.toml")
-    k_cli = np.asarray(cli.survey_grid_scale(survey), float)
+    crs = core("input.crs")
+    survey = c.read_survey(demo_dir() / "survey.toml")
+    k_cli = np.asarray(crs.survey_grid_scale(survey), float)
     out = run_algorithm("benchmarkshifts", shift_parameters(VECTORS=None, ELLIPSES=None,
                                                             ALIGNMENTS="TEMPORARY_OUTPUT",
                                                             PROFILES=None))
@@ -166,11 +166,11 @@ def test_common_line_equals_the_core(run_algorithm, shifts):
 
 def test_displacement_vectors_equal_the_core(run_algorithm, shifts):
     out, res, _ = shifts
-    L = core().layers
+    L = core("outputs.layers")
     o = run_algorithm("displacementvectors", {"INPUT": out["OUTPUT"], "EXAGGERATION": 200.0,
                                               "VECTORS": "TEMPORARY_OUTPUT",
                                               "ELLIPSES": "TEMPORARY_OUTPUT"})
-    tables = core().gpkg.layer_tables(res, exaggeration=200.0)
+    tables = core("outputs.gpkg").layer_tables(res, exaggeration=200.0)
     for key, name in (("VECTORS", "vectors"), ("ELLIPSES", "ellipses")):
         cols, coords = tables[name]
         feats = list(o[key].getFeatures())
@@ -218,7 +218,7 @@ def test_displacement_vectors_from_alignment_components(run_algorithm, shifts):
 def test_displacement_vectors_geodetic_only_and_reprojected(run_algorithm):
     # geodetic shifts of a layer in geographic coordinates, drawn in the UTM zone
     c = core()
-    survey = c.survey.read_survey(demo_dir() / "survey.toml")
+    survey = c.read_survey(demo_dir() / "survey.toml")
     bm, g = survey.benchmarks, survey.geodetic
     tr = QgsCoordinateTransform(QgsCoordinateReferenceSystem("EPSG:32635"),
                                 QgsCoordinateReferenceSystem("EPSG:4326"), QgsProject.instance())
@@ -240,7 +240,7 @@ def test_displacement_vectors_geodetic_only_and_reprojected(run_algorithm):
         "FIELD_COV_EE": None, "FIELD_COV_EN": None, "FIELD_COV_NN": None,
         "FIELD_M_PLAN": "m_plan_mm", "VECTORS": "TEMPORARY_OUTPUT", "ELLIPSES": "TEMPORARY_OUTPUT"})
     assert o["VECTORS"].crs().authid() == "EPSG:32635"
-    ref = c.layers.vector_lines(bm.E[g.b], bm.N[g.b], g.dE, g.dN, 1000.0)
+    ref = core("outputs.layers").vector_lines(bm.E[g.b], bm.N[g.b], g.dE, g.dN, 1000.0)
     for feat, r in zip(o["VECTORS"].getFeatures(), ref):
         verts = np.array([(v.x(), v.y()) for v in feat.geometry().vertices()])
         assert np.max(np.abs(verts - r)) < 1e-6
@@ -250,8 +250,7 @@ def test_displacement_vectors_geodetic_only_and_reprojected(run_algorithm):
 
 def test_accuracy_planning_equals_the_core(run_algorithm):
     c = core()
-    import importlib
-    plan = importlib.import_module(c.__name__ + ".accuracy_plan")
+    plan = core("method.accuracy_plan")
     S = (351240.0, 5421830.0, 612.4)
     O = (351130.0, 5421480.0, 590.0)
     line = memory_table("planned", ["id"], [["A9"]], "LineStringZ", "EPSG:32635")
@@ -300,8 +299,8 @@ def _bad_copy(tmp_path, table, row, column, value):
 
 
 def _cli_message(folder):
-    with pytest.raises(core().errors.SurveyError) as e:
-        core().survey.read_survey(folder / "survey.toml")
+    with pytest.raises(core().SurveyError) as e:
+        core().read_survey(folder / "survey.toml")
     return str(e.value)
 
 

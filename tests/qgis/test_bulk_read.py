@@ -109,7 +109,7 @@ def test_bulk_cells_are_the_features_cells(plugin_package, gpkg_layers):
                                 r = getattr(t, call)(h, required)
                                 out.append(("ok", r[0], np.asarray(r[1]).tolist())
                                            if call == "factorized" else ("ok", r.tolist()))
-                            except plugin_package.core.errors.SurveyError as e:
+                            except plugin_package.core.SurveyError as e:
                                 out.append(("error", str(e), e.row, e.column))
                         assert out[0] == out[1], (name, h, call, required)
 
@@ -173,7 +173,7 @@ def test_bulk_messages_are_the_features_messages(plugin_package, gpkg_layers, ta
     errors = []
     for t in (common.table_from_source(layer, table),
               common.table_from_source(layer, table, layer=layer)):
-        with pytest.raises(plugin_package.core.errors.SurveyError) as e:
+        with pytest.raises(plugin_package.core.SurveyError) as e:
             t.strings(column) if column == "id" else t.floats(column)
         errors.append((str(e.value), e.value.row, e.value.column))
     assert errors[0] == errors[1]

@@ -80,8 +80,8 @@ def test_geopackage_outputs_equal_the_feature_sink_outputs(both, key):
 def test_geopackage_outputs_equal_the_core(both):
     files, _, _ = both
     c = core()
-    survey = c.survey.read_survey(c.__file__.rsplit("/", 1)[0] + "/data/demo/survey.toml")
-    res = c.reduction.reduce_survey(survey, grid_scale=1.0)
+    survey = c.read_survey(c.__file__.rsplit("/", 1)[0] + "/data/demo/survey.toml")
+    res = c.reduce_survey(survey, grid_scale=1.0)
     layer = QgsVectorLayer(files["OUTPUT"], "b", "ogr")
     got = layer_columns(layer)
     ids = list(res.columns["id"])

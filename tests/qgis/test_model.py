@@ -38,7 +38,7 @@ def test_model_runs_end_to_end(provider, qgis_profile):
     sig = results[key]
     sig = sig if hasattr(sig, "getFeatures") else context.getMapLayer(sig)
     got = sorted(f["id"] for f in sig.getFeatures())
-    res = core().reduction.reduce_survey(core().survey.read_survey(demo_dir() / "survey.toml"))
+    res = core().reduce_survey(core().read_survey(demo_dir() / "survey.toml"))
     d = np.asarray(res.columns["d_horizontal_mm"])
     want = sorted(str(i) for i, v in zip(res.columns["id"], d) if np.isfinite(v) and v > 20.0)
     assert got == want and 0 < len(got) < len(res), (got, outs)

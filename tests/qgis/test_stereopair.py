@@ -51,8 +51,8 @@ def params(layer, **extra):
 
 def reference(path, station=None, azimuth=None, h=0.0, k=1.0, method="midpoint",
               m_p=None):
-    st = core().stereo
-    t = st.read_stereopair_table(
+    st = core("method.stereo")
+    t = core("input.stereopair").read_stereopair_table(
         str(path), base_m=18.0, f1_mm=100.0, f2_mm=101.0,
         alpha1=math.radians(ORIENT["alpha1"]), alpha2=math.radians(ORIENT["alpha2"]),
         Fx1=ORIENT["Fx1"], Fz1=ORIENT["Fz1"], Fx2=ORIENT["Fx2"], Fz2=ORIENT["Fz2"],
@@ -77,9 +77,9 @@ def test_equals_the_core_without_station(run_algorithm, tmp_path):
     layer = out["OUTPUT"]
     ref = reference(path)
     assert layer.featureCount() == len(rows)
-    assert [f.name() for f in layer.fields()] == list(core().stereo.RESULT_COLUMNS) + [
+    assert [f.name() for f in layer.fields()] == list(core("method.stereo").RESULT_COLUMNS) + [
         "E_m", "N_m", "H_m"]
-    assert_same(layer, ref, core().stereo.RESULT_COLUMNS[1:])
+    assert_same(layer, ref, core("method.stereo").RESULT_COLUMNS[1:])
     assert all(v is None for v in layer_columns(layer)["E_m"])
     for feat, X, Y, Z in zip(layer.getFeatures(), ref["X_m"], ref["Y_m"], ref["Z_m"]):
         g = feat.geometry().constGet()
@@ -99,7 +99,7 @@ def test_equals_the_core_with_station_numbers(run_algorithm, tmp_path, method):
     assert layer.crs().authid() == "EPSG:32635"
     ref = reference(path, (E0, N0, H0), 37.5, 1.45, 0.9996, ("midpoint", "left")[method],
                     m_p=0.002)
-    names = list(core().stereo.RESULT_COLUMNS[1:]) + ["E_m", "N_m", "H_m"]
+    names = list(core("method.stereo").RESULT_COLUMNS[1:]) + ["E_m", "N_m", "H_m"]
     assert_same(layer, ref, names)
     for feat, E, N, H in zip(layer.getFeatures(), ref["E_m"], ref["N_m"], ref["H_m"]):
         g = feat.geometry().constGet()
@@ -136,9 +136,9 @@ def test_selectable_fields_and_memory_layer(run_algorithm, tmp_path):
     xyz = np.column_stack([np.array(got[n], float) for n in ("X_m", "Y_m", "Z_m")])
     assert np.max(np.abs(xyz - P)) <= 1e-9
     # core with the same (default) precisions
-    st = core().stereo
+    st = core("method.stereo")
     path = write_csv(tmp_path / "pair.csv", rows)
-    ref = st.stereopair_results(st.read_stereopair_table(str(path), base_m=18.0, f1_mm=100.0))
+    ref = st.stereopair_results(core("input.stereopair").read_stereopair_table(str(path), base_m=18.0, f1_mm=100.0))
     for n in ("m_X_m", "m_Y_m", "m_Z_m"):
         assert np.max(np.abs(np.array(got[n], float) - ref[n])) <= TOL, n
 

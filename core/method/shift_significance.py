@@ -18,7 +18,7 @@ alignment, common-line and map frames give the same ``T``.
 
 import numpy as np
 
-from .significance import displacement_test, error_ellipse, minimal_detectable_displacement
+from ..statistics.significance import displacement_test, error_ellipse, minimal_detectable_displacement
 
 __all__ = ["add_significance", "SIGNIFICANCE_COLUMNS", "covariance_map"]
 

@@ -26,7 +26,7 @@ import json
 import numpy as np
 
 from . import layers as L
-from .errors import SurveyError
+from ..input.errors import SurveyError
 
 __all__ = ["layer_tables", "geodataframes", "write_gpkg", "write_layer_file",
            "GEOMETRY_TYPES", "DRIVERS", "need_libraries", "expected_files",

@@ -13,10 +13,11 @@ import os
 import sqlite3
 import xml.etree.ElementTree as ET
 
+from ..data import STYLE_DIR
+
 __all__ = ["STYLE_DIR", "style_path", "read_qml", "qml", "class_breaks",
            "write_layer_styles", "read_layer_styles", "LAYER_STYLES_COLUMNS", "FITTED_LAYERS"]
 
-STYLE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "styles")
 _DOCTYPE = "<!DOCTYPE qgis PUBLIC 'http://mrcc.com/qgis.dtd' 'SYSTEM'>"
 
 #: columns of the ``layer_styles`` table as QGIS creates it

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from . import layers as L
-from .errors import SurveyError
+from ..input.errors import SurveyError
 
 __all__ = ["map_picture", "profile_picture", "need_matplotlib"]
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import SurveyError
 
-__all__ = ["RawTable", "TextCodes", "factorize", "read_csv_table"]
+__all__ = ["RawTable", "TextCodes", "factorize", "groups", "groups_of", "read_csv_table"]
 
 
 def factorize(values):
@@ -30,6 +30,26 @@ def factorize(values):
     index = {v: i for i, v in enumerate(uniq)}
     codes = np.fromiter(map(index.__getitem__, values), dtype=np.int64, count=len(values))
     return uniq, codes
+
+
+def groups(values):
+    """(value, indices) for each distinct value, in order of first appearance."""
+    if len(values) == 0:
+        return []
+    values = values.tolist() if isinstance(values, np.ndarray) else list(values)
+    if not set(map(type, values)) <= {str}:
+        values = list(map(str, values))
+    return groups_of(*factorize(values))
+
+
+def groups_of(uniq, inv):
+    """:func:`groups` of values already factorized (``uniq[inv]``)."""
+    if len(inv) == 0:
+        return []
+    sort = np.argsort(inv, kind="stable")
+    bounds = np.cumsum(np.bincount(inv, minlength=len(uniq)))
+    starts = np.concatenate(([0], bounds[:-1]))
+    return [(uniq[u], sort[starts[u]:bounds[u]]) for u in range(len(uniq))]
 
 
 class TextCodes:

@@ -16,237 +16,16 @@ Index conventions used throughout the package
   its alignment, ``0 .. n_plates - 1``.
 """
 
-import datetime as _dt
 import os
-import re
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SurveyError
-from .tables import factorize as _factorize
-from .tables import read_csv_table
+from .model import (ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET, FORMATS, METHODS, Alignment,
+                    Benchmarks, Geodetic, Pointings, Profile, Survey, Taping)
+from .survey_file import Meta, TomlText, get_value, iso_date, load_toml
+from .tables import groups, groups_of, read_csv_table
 
-__all__ = ["Survey", "Alignment", "Profile", "read_survey", "build_survey",
-           "ROLE_TARGET", "ROLE_CONTROL", "ROLE_BENCHMARK", "FORMATS"]
-
-FORMATS = ("profileshift/1",)
-ROLE_TARGET, ROLE_CONTROL, ROLE_BENCHMARK = 0, 1, 2
-METHODS = ("rigorous", "paper", "adjusted")
-
-
-@dataclass(frozen=True)
-class Alignment:
-    """A partial alignment: camera centred over ``station`` S, aimed at ``target`` O."""
-    id: str
-    profile: str
-    station: str
-    target: str
-    controls: tuple
-    instrument_height_m: float
-    instrument_height_change_mm: float = 0.0
-    focal_length_change_mm: float = 0.0
-
-
-@dataclass(frozen=True)
-class Profile:
-    """A profile line; its common line runs from ``common_line[0]`` to ``[1]``."""
-    id: str
-    common_line: tuple
-
-
-@dataclass
-class Benchmarks:
-    id: np.ndarray            # object array of str
-    profile: np.ndarray
-    alignment: np.ndarray     # '' where only a station/target
-    E: np.ndarray             # m, grid
-    N: np.ndarray
-    H: np.ndarray             # m
-    extra: dict               # further columns, carried to the outputs
-    rows: np.ndarray          # row numbers in the source table
-
-    def __len__(self):
-        return len(self.id)
-
-
-@dataclass
-class Geodetic:
-    b: np.ndarray             # benchmark index
-    dE: np.ndarray            # mm, grid
-    dN: np.ndarray
-    dH: np.ndarray
-    m_plan: np.ndarray        # mm, per plan axis
-    m_H: np.ndarray
-
-
-@dataclass
-class Taping:
-    b: np.ndarray
-    d_along: np.ndarray       # mm, along the benchmark's alignment, toward O positive
-    m_along: np.ndarray       # mm, NaN where not given
-
-
-@dataclass
-class Pointings:
-    """The stereocomparator record, one entry per pointing, as codes and floats."""
-    g: np.ndarray             # alignment point index
-    k: np.ndarray             # plate index within the alignment
-    forward: np.ndarray       # bool, pass F
-    x: np.ndarray             # mm, reference plate, origin at image of O (NaN: predict)
-    z: np.ndarray
-    px: np.ndarray            # mm, current minus reference plate
-    pz: np.ndarray
-    rows: np.ndarray          # row numbers in the source table
-    key2: np.ndarray = None   # (g * n_plates_max + k) * 2 + backward: grouping key
-
-    def __len__(self):
-        return len(self.g)
-
-
-@dataclass
-class Survey:
-    """A validated survey (format ``profileshift/1``).
-
-    Attributes of note: ``alignments`` and ``profiles`` (tuples of
-    dataclasses), ``benchmarks``/``geodetic``/``taping``/``pointings`` (column
-    arrays), the alignment-point arrays ``ap_alignment``, ``ap_benchmark``,
-    ``ap_role``, and per alignment ``plates[a]`` (sorted plate numbers).
-    """
-    name: str
-    crs: str
-    epochs: tuple             # (reference, current) ISO dates
-    focal_length_mm: float
-    profiles: tuple
-    alignments: tuple
-    benchmarks: Benchmarks
-    geodetic: Geodetic
-    taping: Taping
-    pointings: Pointings
-    pass_tolerance_mm: float
-    method: str
-    plates: tuple             # per alignment: int array of plate numbers
-    ap_alignment: np.ndarray
-    ap_benchmark: np.ndarray
-    ap_role: np.ndarray
-    source: str = ""          # the survey file (or a description)
-    table_names: dict = field(default_factory=dict)
-    options: dict = field(default_factory=dict)
-
-    # ---- look-ups -------------------------------------------------------
-    def benchmark_index(self):
-        """{benchmark id: row} (built once)."""
-        idx = self.__dict__.get("_bindex")
-        if idx is None:
-            idx = self.__dict__["_bindex"] = {bid: i for i, bid in enumerate(self.benchmarks.id)}
-        return idx
-
-    @property
-    def n_plates_max(self):
-        return max((len(p) for p in self.plates), default=0)
-
-    def alignment_points(self, a):
-        """Alignment-point indices of alignment ``a`` (target first)."""
-        return np.flatnonzero(self.ap_alignment == a)
-
-
-# ---------------------------------------------------------------------------
-# TOML location helper: tomllib gives no line numbers, so find them in the text.
-
-class _TomlText:
-    def __init__(self, path, text):
-        self.path = path
-        self.lines = text.splitlines()
-
-    def line_of(self, key, section=None, index=0):
-        """1-based line of ``key =`` inside the ``index``-th ``[section]``/``[[section]]``."""
-        start, count, end = 0, -1, len(self.lines)
-        if section:
-            pat = re.compile(r"^\s*\[\[?\s*" + re.escape(section) + r"\s*\]\]?\s*(#.*)?$")
-            found = False
-            for i, line in enumerate(self.lines):
-                if pat.match(line):
-                    count += 1
-                    if count == index:
-                        start, found = i, True
-                        break
-            if not found:
-                return None
-            for j in range(start + 1, len(self.lines)):
-                if re.match(r"^\s*\[", self.lines[j]):
-                    end = j
-                    break
-        if key is None:
-            return start + 1
-        kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
-        for i in range(start, end):
-            if kpat.match(self.lines[i]):
-                return i + 1
-        return start + 1 if section else None
-
-
-class _Meta:
-    """Access to the survey metadata with errors that point into the TOML."""
-
-    def __init__(self, data, name, text=None):
-        self.data = data
-        self.name = name
-        self.text = text
-
-    def error(self, message, key=None, section=None, index=0, label=None):
-        line = self.text.line_of(key, section, index) if self.text else None
-        label = label or (f"{section}[{index}].{key}" if section and key is not None
-                          else (f"{section}.{key}" if section else key))
-        return SurveyError(message, self.name, line, label)
-
-
-def _get(meta, d, key, kind, section=None, index=0, default=None, required=True):
-    if key not in d:
-        if required and default is None:
-            raise meta.error(f"missing key '{key}'", key if not section else None,
-                             section, index, label=(f"{section}[{index}].{key}" if section
-                                                    else key))
-        return default
-    v = d[key]
-    if kind is float:
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise meta.error(f"expected a number, got {v!r}", key, section, index)
-        return float(v)
-    if kind is str:
-        if not isinstance(v, str) or not v.strip():
-            raise meta.error(f"expected a non-empty string, got {v!r}", key, section, index)
-        return v.strip()
-    if kind is list:
-        if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
-            raise meta.error(f"expected a list of benchmark ids, got {v!r}", key, section,
-                             index)
-        return [s.strip() for s in v]
-    return v
-
-
-def load_toml(path):
-    """Parse a survey TOML file: ``(data, text)``; SurveyError on any failure."""
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib  # type: ignore
-    path = os.fspath(path)
-    name = os.path.basename(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise SurveyError("survey file not found", path) from None
-    except IsADirectoryError:
-        raise SurveyError("expected a survey .toml file, got a folder", path) from None
-    try:
-        text = raw.decode("utf-8")
-        return tomllib.loads(text), text
-    except UnicodeDecodeError as e:
-        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
-    except tomllib.TOMLDecodeError as e:
-        m = re.search(r"line (\d+)", str(e))
-        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+__all__ = ["read_survey", "build_survey"]
 
 
 def read_survey(path):
@@ -269,7 +48,7 @@ def read_survey(path):
     path = os.fspath(path)
     name = os.path.basename(path)
     data, text = load_toml(path)
-    meta = _Meta(data, name, _TomlText(path, text))
+    meta = Meta(data, name, TomlText(path, text))
     base = os.path.dirname(os.path.abspath(path))
     tables_d = data.get("tables")
     if not isinstance(tables_d, dict):
@@ -280,7 +59,7 @@ def read_survey(path):
     for key in ("benchmarks", "geodetic", "taping", "parallaxes"):
         if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
             continue   # a geodetic-only survey needs no taping or parallaxes
-        rel = _get(meta, tables_d, key, str, "tables")
+        rel = get_value(meta, tables_d, key, str, "tables")
         p = os.path.normpath(os.path.join(base, rel))
         table_paths[key] = p
         if not os.path.isfile(p):
@@ -290,16 +69,6 @@ def read_survey(path):
     survey.table_names = {k: t.name for k, t in tables.items()}
     survey.options["table_paths"] = table_paths
     return survey
-
-
-def _iso(meta, d, key):
-    v = _get(meta, d, key, None, "epochs")
-    if isinstance(v, (_dt.date,)):
-        return v.isoformat()[:10]
-    try:
-        return _dt.date.fromisoformat(str(v)).isoformat()
-    except ValueError:
-        raise meta.error(f"expected an ISO date YYYY-MM-DD, got {v!r}", key, "epochs") from None
 
 
 def build_survey(data, tables, source="", meta=None):
@@ -315,7 +84,7 @@ def build_survey(data, tables, source="", meta=None):
     source : str
         Name of the survey used in messages.
     """
-    meta = meta or _Meta(data, os.path.basename(source) or "survey", None)
+    meta = meta or Meta(data, os.path.basename(source) or "survey", None)
     fmt = data.get("format", "profileshift/1")
     if fmt == "profileshift/2":
         raise meta.error("this is a multi-epoch survey (format profileshift/2): reduce it "
@@ -324,24 +93,24 @@ def build_survey(data, tables, source="", meta=None):
         raise meta.error(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}",
                          "format")
     name = str(data.get("name", "") or os.path.basename(source))
-    crs = _get(meta, data, "crs", str)
+    crs = get_value(meta, data, "crs", str)
     epochs_d = data.get("epochs")
     if not isinstance(epochs_d, dict):
         raise meta.error("missing section [epochs] with reference and current dates", None,
                          label="epochs")
-    epochs = (_iso(meta, epochs_d, "reference"), _iso(meta, epochs_d, "current"))
+    epochs = (iso_date(meta, epochs_d, "reference"), iso_date(meta, epochs_d, "current"))
     if epochs[1] <= epochs[0]:
         raise meta.error(f"the current epoch {epochs[1]} must be later than the reference "
                          f"{epochs[0]}", "current", "epochs")
     cam = data.get("camera")
     if not isinstance(cam, dict):
         raise meta.error("missing section [camera] with focal_length_mm", None, label="camera")
-    f = _get(meta, cam, "focal_length_mm", float, "camera")
+    f = get_value(meta, cam, "focal_length_mm", float, "camera")
     if not f > 0:
         raise meta.error(f"focal_length_mm must be positive, got {f}", "focal_length_mm",
                          "camera")
     opts = data.get("options", {}) or {}
-    tol = _get(meta, opts, "pass_tolerance_mm", float, "options", default=0.015)
+    tol = get_value(meta, opts, "pass_tolerance_mm", float, "options", default=0.015)
     if not tol > 0:
         raise meta.error(f"pass_tolerance_mm must be positive, got {tol}",
                          "pass_tolerance_mm", "options")
@@ -366,7 +135,7 @@ def build_survey(data, tables, source="", meta=None):
         raise meta.error("expected at least one [[profile]]", None, label="profile")
     profiles = []
     for j, p in enumerate(prof_list):
-        pid = _get(meta, p, "id", str, "profile", j)
+        pid = get_value(meta, p, "id", str, "profile", j)
         members = np.flatnonzero(bm.profile == pid)
         if not members.size:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
@@ -375,7 +144,7 @@ def build_survey(data, tables, source="", meta=None):
         if cl is None:
             cl = (ids[members[0]], ids[members[-1]])
         else:
-            cl = _get(meta, p, "common_line", list, "profile", j)
+            cl = get_value(meta, p, "common_line", list, "profile", j)
             if len(cl) != 2 or cl[0] == cl[1]:
                 raise meta.error("common_line must name two different benchmarks",
                                  "common_line", "profile", j)
@@ -385,7 +154,7 @@ def build_survey(data, tables, source="", meta=None):
                                      "common_line", "profile", j)
         profiles.append(Profile(pid, tuple(cl)))
     prof_ids = [p.id for p in profiles]
-    for pid, where in _groups(bm.profile):
+    for pid, where in groups(bm.profile):
         if pid not in prof_ids:
             raise bt.error(f"profile '{pid}' is not declared in the survey's [[profile]] "
                            f"list ({', '.join(prof_ids)})", where[0], "profile")
@@ -395,21 +164,21 @@ def build_survey(data, tables, source="", meta=None):
         raise meta.error("expected [[alignment]] tables", None, label="alignment")
     alignments = []
     for j, a in enumerate(al_list):
-        aid = _get(meta, a, "id", str, "alignment", j)
+        aid = get_value(meta, a, "id", str, "alignment", j)
         if aid in [x.id for x in alignments]:
             raise meta.error(f"duplicate alignment id '{aid}'", "id", "alignment", j)
-        prof = _get(meta, a, "profile", str, "alignment", j)
+        prof = get_value(meta, a, "profile", str, "alignment", j)
         if prof not in prof_ids:
             raise meta.error(f"unknown profile '{prof}'", "profile", "alignment", j)
-        st = _get(meta, a, "station", str, "alignment", j)
-        tg = _get(meta, a, "target", str, "alignment", j)
+        st = get_value(meta, a, "station", str, "alignment", j)
+        tg = get_value(meta, a, "target", str, "alignment", j)
         for key, v in (("station", st), ("target", tg)):
             if v not in bindex:
                 raise meta.error(f"{key} '{v}' is not in {bt.name}", key, "alignment", j)
         if st == tg:
             raise meta.error(f"station and target are both '{st}': an alignment needs two "
                              "different benchmarks", "target", "alignment", j)
-        ctl = _get(meta, a, "controls", list, "alignment", j, default=[], required=False)
+        ctl = get_value(meta, a, "controls", list, "alignment", j, default=[], required=False)
         for c in ctl:
             if c not in bindex:
                 raise meta.error(f"control '{c}' is not in {bt.name}", "controls",
@@ -419,9 +188,9 @@ def build_survey(data, tables, source="", meta=None):
                                  "alignment", "controls", "alignment", j)
         if len(set(ctl)) != len(ctl):
             raise meta.error("a control is listed twice", "controls", "alignment", j)
-        h = _get(meta, a, "instrument_height_m", float, "alignment", j)
-        dh = _get(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
-        df = _get(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
+        h = get_value(meta, a, "instrument_height_m", float, "alignment", j)
+        dh = get_value(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
+        df = get_value(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
                   required=False)
         if not 0.0 <= h <= 10.0:
             raise meta.error(f"instrument_height_m must be the height of the projection "
@@ -438,7 +207,7 @@ def build_survey(data, tables, source="", meta=None):
                              "millimetre", "focal_length_change_mm", "alignment", j)
         alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
     al_index = {a.id: j for j, a in enumerate(alignments)}
-    for aid, where in _groups(bm.alignment):
+    for aid, where in groups(bm.alignment):
         if aid and aid not in al_index:
             raise bt.error(f"alignment '{aid}' is not declared in the survey's "
                            f"[[alignment]] list ({', '.join(al_index)})", where[0], "alignment")
@@ -535,14 +304,14 @@ def build_survey(data, tables, source="", meta=None):
     a_code = np.empty(n, dtype=np.int64)
     g_code = np.empty(n, dtype=np.int64)
     # codes by dictionary look-up over the distinct values only
-    for val, where in _groups_of(*p_al):
+    for val, where in groups_of(*p_al):
         if val not in al_index:
             raise pt.error(f"unknown alignment '{val}' (declared: {', '.join(al_index)})",
                            where[0], "alignment")
         a_code[where] = al_index[val]
     upass = {"F": True, "B": False, "f": True, "b": False}
     fwd = np.empty(n, dtype=bool)
-    for val, where in _groups_of(*p_pass):
+    for val, where in groups_of(*p_pass):
         if val not in upass:
             raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
                            where[0], "pass")
@@ -600,26 +369,6 @@ def build_survey(data, tables, source="", meta=None):
     return Survey(name, crs, epochs, f, tuple(profiles), tuple(alignments), bm, geo, tap, poi,
                   tol, method, tuple(plates), ap_a, ap_b, ap_r, source=str(source),
                   table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
-
-
-def _groups(values):
-    """(value, indices) for each distinct value, in order of first appearance."""
-    if len(values) == 0:
-        return []
-    values = values.tolist() if isinstance(values, np.ndarray) else list(values)
-    if not set(map(type, values)) <= {str}:
-        values = list(map(str, values))
-    return _groups_of(*_factorize(values))
-
-
-def _groups_of(uniq, inv):
-    """:func:`_groups` of values already factorized (``uniq[inv]``)."""
-    if len(inv) == 0:
-        return []
-    sort = np.argsort(inv, kind="stable")
-    bounds = np.cumsum(np.bincount(inv, minlength=len(uniq)))
-    starts = np.concatenate(([0], bounds[:-1]))
-    return [(uniq[u], sort[starts[u]:bounds[u]]) for u in range(len(uniq))]
 
 
 def _lookup(table, ids, bindex, bname):

@@ -7,7 +7,7 @@ and taped measurements.  :func:`plan` answers "what m_dX, m_dZ will each
 benchmark get" by building the survey that geometry describes (zero shifts,
 forward and backward pointings with no pass difference, the pointing
 precision given as ``options.parallax_sigma_mm``) and reducing it with
-:func:`.reduction.reduce_survey`: the a-priori errors are exactly the
+:func:`.dispatch.reduce_survey`: the a-priori errors are exactly the
 ``mp_dX_mm``/``mp_dZ_mm`` the reduction reports for a real survey of that
 geometry -- one formula, in :mod:`.accuracy`.
 
@@ -19,9 +19,9 @@ survey's projected CRS, ``grid_scale`` as in ``reduce_survey``.
 
 import numpy as np
 
-from .reduction import reduce_survey
-from .survey import build_survey
-from .tables import RawTable
+from .dispatch import reduce_survey
+from ..input.survey import build_survey
+from ..input.tables import RawTable
 
 __all__ = ["plan", "plan_controls", "points_along"]
 

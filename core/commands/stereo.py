@@ -1,6 +1,6 @@
 """``profileshift stereo``: a stereopair measurement table -> OUTDIR/stereopair.csv.
 
-Registered by :mod:`.cli` through :func:`add_command`.  The numbers come from
+Registered by :mod:`.main` through :func:`add_command`.  The numbers come from
 :func:`.stereo.stereopair_results` (Blyumin's stereopair coordinates, see
 docs/stereopair.md).  Bad input prints one line and exits 2 (the caller's
 handler); nothing is written then.  The output is written atomically.
@@ -26,7 +26,7 @@ def _fill(*paragraphs):
 
 
 def add_command(sub):
-    from .stereo_defaults import DEFAULT_PRECISIONS as D
+    from ..method.stereo_defaults import DEFAULT_PRECISIONS as D
     s = sub.add_parser(
         "stereo", help="coordinates of points from a stereopair measurement table (Blyumin)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -118,7 +118,7 @@ def add_command(sub):
 
 
 def _station(args):
-    from .errors import SurveyError
+    from ..input.errors import SurveyError
     keys = ("station_E", "station_N", "station_H", "base_azimuth_deg")
     given = [getattr(args, k) is not None for k in keys]
     if not any(given):
@@ -135,14 +135,14 @@ def _station(args):
 
 
 def _grid_scale(args, station):
-    from .errors import SurveyError
+    from ..input.errors import SurveyError
     if args.grid_scale is not None:
         if not (math.isfinite(args.grid_scale) and args.grid_scale > 0):
             raise SurveyError(f"--grid-scale must be a number > 0, got {args.grid_scale!r}")
         return args.grid_scale
     if not args.crs or station is None:
         return 1.0
-    from .crs import check_survey_crs, site_factors
+    from ..input.crs import check_survey_crs, site_factors
     check_survey_crs(args.crs, [station[0]], [station[1]], ("--crs", None, None))
     return float(site_factors(args.crs, [station[0]], [station[1]], [station[2]])
                  ["combined"][0])
@@ -169,9 +169,10 @@ def stereo_csv_text(columns, decimals=DECIMALS):
 
 
 def run_stereo(args):
-    from .atomic import prepare_outdir, write_atomic
-    from .errors import SurveyError
-    from .stereo import read_stereopair_table, stereopair_results
+    from ..outputs.atomic import prepare_outdir, write_atomic
+    from ..input.errors import SurveyError
+    from ..input.stereopair import read_stereopair_table
+    from ..method.stereo import stereopair_results
     station = _station(args)
     for k in ("base_m", "focal_mm", "focal2_mm", "p_tolerance_mm"):
         v = getattr(args, k)

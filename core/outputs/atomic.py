@@ -9,7 +9,7 @@ import os
 import shutil
 import tempfile
 
-from .errors import SurveyError
+from ..input.errors import SurveyError
 
 __all__ = ["prepare_outdir", "write_atomic", "check_not_input", "AtomicBatch"]
 

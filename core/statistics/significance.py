@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .stats import chi2_ppf, chi2_sf, f_ppf, f_sf, noncentrality
+from .distributions import chi2_ppf, chi2_sf, f_ppf, f_sf, noncentrality
 
 __all__ = ["largest_eigenvalue", 
     "SignificanceResult",

@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 from . import frames
-from .survey import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
+from .geometry import Geometry
+from ..input.model import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
 
 __all__ = ["Results", "RESULT_COLUMNS", "COVARIANCE_COLUMNS"]
 
@@ -92,7 +93,7 @@ class Results:
     def assemble(cls, survey, geo, *, method, gb, dX, dZ, m_dX, m_dZ, ci_dX, ci_dZ, mp_dX,
                  mp_dZ, n_plates, n_rejected, corrected, sigma_pointing, alpha, plates,
                  warnings, d_along=None, m_along=None, cov=None, alignment_meta=None):
-        """Rows for every benchmark of the survey (see reduction.reduce_survey).
+        """Rows for every benchmark of the survey (see dispatch.reduce_survey).
 
         Optional (the adjusted method): ``d_along``, ``m_along`` replace the taped
         along-line shift and its error; ``cov`` (``[n, 3, 3]``, ground mm^2, order
@@ -332,7 +333,6 @@ def _meta(survey, geo, method, corrected, sigma, alpha, plates, warnings):
 
 def geodetic_only_results(survey, grid_scale=1.0):
     """Results of a survey without photogrammetry: geodetic shifts in all frames."""
-    from .reduction import Geometry
     geo = Geometry()
     geo.grid_scale = np.atleast_1d(np.asarray(grid_scale, dtype=float))
     geo.azimuth = np.zeros(0)

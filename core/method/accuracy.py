@@ -18,19 +18,14 @@ With no control the result reduces to the corrected form of the printed
 
 import numpy as np
 
+from .camera import OBS_SIGMA_MM, PRIOR_SIGMA_RAD, image_basis
+from .passes import plate_mean
+
 __all__ = ["apriori", "sensitivities"]
 
 
-def _plate_mean(v):
-    m = v.mean(axis=1)
-    bad = np.isnan(m)
-    if bad.any():
-        m[bad] = np.nanmean(v[bad], axis=1)
-    return m
-
-
 def _mat(b):
-    """2x2 basis matrices as elements: ((m00, m01), (m10, m11)) from _basis output."""
+    """2x2 basis matrices as elements: ((m00, m01), (m10, m11)) from image_basis output."""
     return (b[0], b[1]), (b[2], b[3])
 
 
@@ -75,16 +70,15 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
     an alignment).  ``sigma`` is ``[A, 2]``: precision of a pass mean in px
     and pz (mm).
     """
-    from .reduction import _basis, OBS_SIGMA_MM, PRIOR_SIGMA_RAD
     f = geo.f
     ga = survey.ap_alignment
     A = len(geo.E0)
     lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
     # reference image coordinates: measured or predicted, never NaN on existing plates
     with np.errstate(invalid="ignore"):
-        xb, zb = _plate_mean(x0b), _plate_mean(z0b)
-        xc = _plate_mean(x0c) if len(ctl) else np.zeros(0)
-        zc = _plate_mean(z0c) if len(ctl) else np.zeros(0)
+        xb, zb = plate_mean(x0b), plate_mean(z0b)
+        xc = plate_mean(x0c) if len(ctl) else np.zeros(0)
+        zc = plate_mean(z0c) if len(ctl) else np.zeros(0)
     S, O = geo.S, geo.O
     ZC = S[:, 2] + geo.dh
     y0_ = geo.O0[:, 1] + O[:, 1] - S[:, 1]
@@ -106,7 +100,7 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
     own_var_Z = np.zeros(n)
     if len(ctl):
         a_c = ga[ctl]
-        Bc = _mat(_basis(xc, zc, zO_raw0[a_c], f))
+        Bc = _mat(image_basis(xc, zc, zO_raw0[a_c], f))
         # normal matrices per alignment: N = sum_c Bc^T Bc + lam I
         N = np.zeros((A, 2, 2))
         for i, j in ((0, 0), (0, 1), (1, 1)):
@@ -115,7 +109,7 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
         N[:, 0, 0] += lam
         N[:, 1, 1] += lam
         Ni = np.linalg.inv(N)[a_b]
-        Bi = _mat(_basis(xb, zb, zO_raw0[a_b], f))
+        Bi = _mat(image_basis(xb, zb, zO_raw0[a_b], f))
         BiN = _mm(Bi, ((Ni[:, 0, 0], Ni[:, 0, 1]), (Ni[:, 1, 0], Ni[:, 1, 1])))
         yc_, DXc, DZc = geom(ctl, a_c, xc, zc)
         kc = f / yc_                                       # image mm per object mm, control

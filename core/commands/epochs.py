@@ -1,6 +1,6 @@
 """``profileshift epochs``: many series -> series.csv, velocities.csv, history pictures.
 
-Registered by :mod:`.cli` through :func:`add_command`.  Bad input prints one
+Registered by :mod:`.main` through :func:`add_command`.  Bad input prints one
 line and exits 2 (the caller's handler); nothing is written then.
 """
 
@@ -8,17 +8,10 @@ import argparse
 import math
 import os
 
-__all__ = ["add_command", "demo_epochs_path", "run_epochs", "write_epoch_outputs",
-           "run_demo_epochs", "DEMO_SUBDIR"]
+__all__ = ["add_command", "run_epochs", "run_demo_epochs", "DEMO_SUBDIR"]
 
 #: folder of ``profileshift demo -o OUT`` receiving the four-series demo
 DEMO_SUBDIR = "epochs"
-
-
-def demo_epochs_path():
-    """Path of the four-series example survey bundled with the package."""
-    from . import data
-    return os.path.join(os.path.dirname(data.__file__), "demo_epochs", "survey.toml")
 
 
 def add_command(sub):
@@ -54,9 +47,12 @@ def add_command(sub):
 
 
 def run_epochs(args):
-    from .cli import survey_grid_scale
-    from .epochs import read_epoch_survey, reduce_epochs
-    from .errors import SurveyError
+    from ..data import demo_epochs_path
+    from ..input.crs import survey_grid_scale
+    from ..input.epoch_survey import read_epoch_survey
+    from ..input.errors import SurveyError
+    from ..method.epochs import reduce_epochs
+    from ..outputs.writing import write_epoch_outputs
     if args.demo == bool(args.survey):
         raise SurveyError("give either SURVEY.toml or --demo", None, None, None)
     if not 0 < args.alpha < 1:
@@ -65,7 +61,7 @@ def run_epochs(args):
     if scale is not None and not (math.isfinite(scale) and scale > 0):
         raise SurveyError(f"--scale: the exaggeration must be a number > 0, got {scale!r}")
     if not getattr(args, "no_layers", False):
-        from .gpkg import need_libraries
+        from ..outputs.gpkg import need_libraries
         need_libraries()
     path = demo_epochs_path() if args.demo else args.survey
     es = read_epoch_survey(path)
@@ -101,45 +97,11 @@ def run_epochs(args):
     return 0
 
 
-def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
-                        scale=None):
-    """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png of ``res``
-    into ``out``, all or nothing (:class:`.atomic.AtomicBatch`); return the paths."""
-    from .atomic import AtomicBatch, prepare_outdir
-    from .outputs import _TermAsInterrupt
-    profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
-    from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
-    names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
-             + pics)
-    prepare_outdir(out, names, overwrite, inputs)
-    tables = None
-    if layers:
-        from .gpkg import need_libraries
-        need_libraries()
-        tables = epoch_layer_tables(res, scale)
-        res.meta["exaggeration"] = tables["exaggeration"]
-    if pics:
-        from .pictures import need_matplotlib
-        need_matplotlib()
-    with _TermAsInterrupt():
-        with AtomicBatch(out) as batch:
-            batch.write("series.csv", res.series_csv_text())
-            batch.write("velocities.csv", res.velocities_csv_text())
-            batch.write("pairs.csv", res.pairs_csv_text())
-            if layers:
-                batch.write(GPKG_NAME, lambda p: write_epochs_gpkg(p, res, tables))
-            if pics:
-                from .epochs_plot import history_figure
-                for pid, n in zip(profiles, pics):
-                    batch.write(n, lambda p, pid=pid: history_figure(res, pid, p))
-    return [os.path.join(out, n) for n in names]
-
-
 def run_demo_epochs(args):
     """The four-series demo into ``args.output/epochs`` (the tail of ``profileshift demo``):
     epochs.gpkg when the demo writes a GeoPackage, pictures unless --no-pictures."""
-    formats = getattr(args, "_formats", None) or ["gpkg"]
+    from .options import output_request
+    formats = output_request(args).formats
     ns = argparse.Namespace(
         survey=None, demo=True, output=os.path.join(args.output, DEMO_SUBDIR),
         method=getattr(args, "method", None), overwrite=getattr(args, "overwrite", False),
@@ -147,7 +109,3 @@ def run_demo_epochs(args):
         scale=None, alpha=0.05, quiet=getattr(args, "quiet", False),
         verbose=getattr(args, "verbose", False))
     return run_epochs(ns)
-
-
-def _safe(s):
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(s))

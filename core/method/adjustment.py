@@ -1,7 +1,7 @@
 """The adjusted method: one least-squares estimate per alignment (docs/adjustment.md).
 
 Per partial alignment, all plates and all controls at once, by Gauss-Newton on
-the exact collinearity model of :mod:`.reduction` (``rotation``, ``project``,
+the exact collinearity model of :mod:`.camera` (``rotation``, ``project``,
 ``cut_ray``).  Unknowns:
 
 * per plate ``k``: the image offsets ``u_x, u_z`` of the comparator and the
@@ -17,7 +17,7 @@ the exact collinearity model of :mod:`.reduction` (``rotation``, ``project``,
 
 Observations of the images: the pass means ``x0 + px`` and ``z0 + pz`` of every
 point (the target included) on every plate, weighted by the pointing
-precision from the pass differences (``reduction._pooled_pass_precision``).
+precision from the pass differences (``passes.pooled_pass_precision``).
 
 The benchmarks are eliminated from the normal equations block by block (3x3),
 so the cost grows linearly with their number.  Outputs: the shifts, their full
@@ -28,15 +28,15 @@ geodetic shifts of S, O and the controls.
 
 import numpy as np
 
-from .errors import SurveyError
-from .reduction import (OBS_SIGMA_MM, PRIOR_SIGMA_RAD, _pooled_pass_precision, cut_ray,
-                        usable_plates,
-                        geometry, pass_means, project, rotation)
-from .results import Results
-from .stats import chi2_sf, norm_ppf
-from .survey import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
+from .camera import OBS_SIGMA_MM, PRIOR_SIGMA_RAD, cut_ray, project, rotation
+from .geometry import geometry
+from .passes import pass_means, pooled_pass_precision, usable_plates
+from .results import Results, geodetic_only_results
+from ..input.errors import SurveyError
+from ..input.model import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
+from ..statistics.distributions import chi2_sf, norm_ppf
 
-__all__ = ["reduce_adjusted", "add_significance", "EPS_PRIOR_RAD", "DF_PRIOR_MM"]
+__all__ = ["reduce_adjusted", "EPS_PRIOR_RAD", "DF_PRIOR_MM"]
 
 EPS_PRIOR_RAD = 1e-3        # residual azimuth of a plate after aiming at O (prior, 1 sigma)
 DF_PRIOR_MM = 0.1           # focal-length change beyond the declared one (prior, 1 sigma)
@@ -57,7 +57,7 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
     ----------
     survey : Survey
     grid_scale : float or array_like (per alignment)
-        As for :func:`.reduction.reduce_survey`.
+        As for :func:`.dispatch.reduce_survey`.
     progress : callable, optional
         Called with a fraction 0..1.
     alpha : float
@@ -80,7 +80,6 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
     tick = progress or (lambda fr: None)
     A = len(survey.alignments)
     if A == 0:
-        from .results import geodetic_only_results
         return geodetic_only_results(survey, grid_scale)
     excl = set(exclude_controls or ())
     geo = geometry(survey, grid_scale)
@@ -97,7 +96,7 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
     z0 = np.where(np.isnan(pm["z"]), (f * geo.Z / geo.Y - zO_raw0[ga])[:, None], pm["z"])
     x0[tg] = 0.0
     z0[tg] = 0.0
-    sig = _pooled_pass_precision(survey, pm, ga, A)
+    sig = pooled_pass_precision(survey, pm, ga, A)
     for a in np.flatnonzero(~np.isfinite(sig).all(axis=1)):
         warnings.append(f"{survey.alignments[a].id}: no pass differences; pointing "
                         f"precision taken as {OBS_SIGMA_MM} mm")
@@ -468,9 +467,3 @@ def _adjust_alignment(geo, a, g_t, g_c, g_b, x0, z0, pm, plate_ok, sig, zO_raw0,
                 dropped=dropped, alpha=float(al), vx_b=np.where(vb, v[ng:, :, 0], np.nan),
                 vz_b=np.where(vb, v[ng:, :, 1], np.nan), w=wlist, worst=worst,
                 wmax=float(wmax_pt.max()) if wmax_pt.size else np.nan, meta=info)
-
-
-def add_significance(results, alpha=0.05, conf=0.95, beta=0.20):
-    """Significance columns for any method; see :mod:`.shift_significance`."""
-    from .shift_significance import add_significance as _add
-    return _add(results, alpha=alpha, conf=conf, beta=beta)

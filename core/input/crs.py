@@ -4,14 +4,15 @@ This module is an edge: the numerical core never needs it, and inside QGIS
 the plugin asks QGIS for the same facts (``QgsCoordinateReferenceSystem``).
 """
 
+import os
+
 import numpy as np
 
 from .errors import SurveyError
+from .gridscale import add_crs_lineage, alignment_sites, combined_factor
 
 __all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
-           "site_lonlat", "EARTH_RADIUS_M"]
-
-from .gridscale import EARTH_RADIUS_M, combined_factor  # noqa: E402  (one formula)
+           "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage"]
 
 
 def _pyproj():
@@ -134,3 +135,40 @@ def site_report(crs, E, N, H=None):
                 lon=float(f["lon"][0]), lat=float(f["lat"][0]), scale=float(f["scale"][0]),
                 height_factor=float(f["height_factor"][0]), combined=float(f["combined"][0]),
                 convergence_deg=float(f["convergence_deg"][0]))
+
+
+def _crs_line(survey):
+    """The line of ``crs =`` in the survey file, or None."""
+    try:
+        with open(survey.source, encoding="utf-8") as fh:
+            for i, line in enumerate(fh, 1):
+                if line.strip().startswith("crs"):
+                    return i
+    except OSError:
+        pass
+    return None
+
+
+def survey_grid_scale(survey):
+    """Check the survey CRS (pyproj) and return the combined factor per alignment.
+
+    ``[options] grid_scale`` overrides it; a survey without alignments gets the
+    factor at the centre of its benchmarks (a float).
+    """
+    bm = survey.benchmarks
+    check_survey_crs(survey.crs, bm.E, bm.N,
+                     (os.path.basename(survey.source), _crs_line(survey), "crs"))
+    if survey.options.get("grid_scale") is not None:
+        return float(survey.options["grid_scale"])
+    k = site_factors(survey.crs, *alignment_sites(survey))["combined"]
+    return k if survey.alignments else float(k[0])
+
+
+def add_survey_crs_lineage(survey, results):
+    """Meridian convergence and factors at the site (and per alignment) into
+    ``results.meta`` (see :func:`.gridscale.add_crs_lineage`)."""
+    bm = survey.benchmarks
+    conv = []
+    if survey.alignments:
+        conv = site_factors(survey.crs, *alignment_sites(survey)[:2])["convergence_deg"]
+    add_crs_lineage(results.meta, site_report(survey.crs, bm.E, bm.N, bm.H), conv)

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .significance import error_ellipse
+from ..statistics.significance import error_ellipse
 
 __all__ = ["vector_lines", "vector_tips", "choose_exaggeration", "nice_number",
            "error_ellipses", "ellipse_parameters", "alignment_lines", "profile_lines",

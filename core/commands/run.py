@@ -1,0 +1,104 @@
+"""``profileshift run``, ``demo`` and ``check``: one survey file to results.csv,
+the styled GeoPackage and the pictures.
+
+Bad input raises :class:`..input.errors.SurveyError`; :func:`.main.main` prints
+its one line and exits 2, and nothing is written then.
+"""
+
+import os
+
+from .options import add_common_arguments, add_output_arguments, output_request, progress_bar
+
+__all__ = ["add_commands", "load_and_reduce", "run_survey"]
+
+
+def add_commands(sub):
+    """Register run, demo and check."""
+    r = sub.add_parser("run", help="reduce a survey file", description="Reduce a survey "
+                       "(format profileshift/1) and write OUTDIR/results.csv.")
+    r.add_argument("survey", metavar="SURVEY.toml")
+    add_common_arguments(r)
+    add_output_arguments(r)
+    r.set_defaults(handler=lambda args: run_survey(args, args.survey))
+    d = sub.add_parser("demo", help="run the bundled example survey",
+                       description="Reduce the example survey shipped with profileshift.")
+    add_common_arguments(d)
+    add_output_arguments(d)
+    d.set_defaults(handler=run_demo)
+    c = sub.add_parser("check", help="validate a survey file without reducing it")
+    c.add_argument("survey", metavar="SURVEY.toml")
+    c.set_defaults(handler=check_survey)
+
+
+def _say(args, *msg):
+    if not getattr(args, "quiet", False):
+        print(*msg)
+
+
+def load_and_reduce(path, method=None, progress=None, check_crs=True):
+    """Read, check and reduce a survey file: (survey, results)."""
+    from ..input.crs import add_survey_crs_lineage, survey_grid_scale
+    from ..input.survey import read_survey
+    from ..method.dispatch import reduce_survey
+    survey = read_survey(path)
+    grid_scale = survey_grid_scale(survey) if check_crs else 1.0
+    res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress)
+    if check_crs:
+        add_survey_crs_lineage(survey, res)
+    return survey, res
+
+
+def run_survey(args, path):
+    """Reduce the survey at ``path`` and write the requested outputs."""
+    from ..outputs.writing import write_outputs
+    request = output_request(args)
+    bar = progress_bar(args)
+    survey, res = load_and_reduce(path, args.method, bar)
+    inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
+    written = write_outputs(res, survey, args.output, request, inputs, bar)
+    for w in res.meta["warnings"]:
+        _say(args, f"warning: {w}")
+    if getattr(args, "verbose", False):
+        _print_details(res)
+    _say(args, f"{survey.name}: {len(res)} benchmarks, method {res.meta['method']}, epochs "
+               f"{survey.epochs[0]} -> {survey.epochs[1]}")
+    for w in written:
+        _say(args, f"wrote {w}")
+    return 0
+
+
+def _print_details(res):
+    """--verbose: the alignments and the CRS facts at the site."""
+    for a in res.meta["alignments"]:
+        print(f"{a['id']}: {a['station']} -> {a['target']}, {a['length_m']:.2f} m, "
+              f"orientation {a['orientation']}, pointing precision "
+              f"px {a['sigma_px_mm'] * 1000:.1f} um, pz {a['sigma_pz_mm'] * 1000:.1f} um")
+        if "convergence_deg" in a:
+            print(f"{a['id']}: grid azimuth {a['azimuth_deg']:.4f} deg, true azimuth "
+                  f"{a['true_azimuth_deg']:.4f} deg, combined grid factor "
+                  f"{a['grid_scale']:.8f}")
+    cs = res.meta.get("crs_site")
+    if cs:
+        print(f"CRS {cs['crs']} ({cs['crs_name']}) at lon {cs['lon']:.5f}, lat "
+              f"{cs['lat']:.5f}: scale {cs['scale']:.8f}, height factor "
+              f"{cs['height_factor']:.8f}, combined {cs['combined']:.8f}, meridian "
+              f"convergence {cs['convergence_deg']:+.5f} deg (true = grid + convergence)")
+
+
+def run_demo(args):
+    """The example survey into OUTDIR, then the four-series demo into OUTDIR/epochs."""
+    from ..data import demo_survey_path
+    from .epochs import run_demo_epochs
+    rc = run_survey(args, demo_survey_path())
+    return rc if rc else run_demo_epochs(args)
+
+
+def check_survey(args):
+    """Validate a survey file (tables and CRS) without reducing it."""
+    from ..input.crs import survey_grid_scale
+    from ..input.survey import read_survey
+    s = read_survey(args.survey)
+    survey_grid_scale(s)
+    print(f"{args.survey}: valid ({len(s.benchmarks)} benchmarks, "
+          f"{len(s.alignments)} alignments, {len(s.pointings)} pointings)")
+    return 0

@@ -1,0 +1,120 @@
+"""The survey file (TOML): parsed, with the line numbers its messages need.
+
+tomllib gives no line numbers, so :class:`TomlText` finds them in the text;
+:class:`Meta` makes errors that point into the file (``survey.toml, line 12,
+key alignment[0].target: ...``) and :func:`get_value` reads a typed key.
+"""
+
+import datetime as _dt
+import os
+import re
+
+from .errors import SurveyError
+
+__all__ = ["TomlText", "Meta", "get_value", "load_toml", "iso_date"]
+
+
+class TomlText:
+    def __init__(self, path, text):
+        self.path = path
+        self.lines = text.splitlines()
+
+    def line_of(self, key, section=None, index=0):
+        """1-based line of ``key =`` inside the ``index``-th ``[section]``/``[[section]]``."""
+        start, count, end = 0, -1, len(self.lines)
+        if section:
+            pat = re.compile(r"^\s*\[\[?\s*" + re.escape(section) + r"\s*\]\]?\s*(#.*)?$")
+            found = False
+            for i, line in enumerate(self.lines):
+                if pat.match(line):
+                    count += 1
+                    if count == index:
+                        start, found = i, True
+                        break
+            if not found:
+                return None
+            for j in range(start + 1, len(self.lines)):
+                if re.match(r"^\s*\[", self.lines[j]):
+                    end = j
+                    break
+        if key is None:
+            return start + 1
+        kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+        for i in range(start, end):
+            if kpat.match(self.lines[i]):
+                return i + 1
+        return start + 1 if section else None
+
+
+class Meta:
+    """Access to the survey metadata with errors that point into the TOML."""
+
+    def __init__(self, data, name, text=None):
+        self.data = data
+        self.name = name
+        self.text = text
+
+    def error(self, message, key=None, section=None, index=0, label=None):
+        line = self.text.line_of(key, section, index) if self.text else None
+        label = label or (f"{section}[{index}].{key}" if section and key is not None
+                          else (f"{section}.{key}" if section else key))
+        return SurveyError(message, self.name, line, label)
+
+
+def get_value(meta, d, key, kind, section=None, index=0, default=None, required=True):
+    if key not in d:
+        if required and default is None:
+            raise meta.error(f"missing key '{key}'", key if not section else None,
+                             section, index, label=(f"{section}[{index}].{key}" if section
+                                                    else key))
+        return default
+    v = d[key]
+    if kind is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise meta.error(f"expected a number, got {v!r}", key, section, index)
+        return float(v)
+    if kind is str:
+        if not isinstance(v, str) or not v.strip():
+            raise meta.error(f"expected a non-empty string, got {v!r}", key, section, index)
+        return v.strip()
+    if kind is list:
+        if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+            raise meta.error(f"expected a list of benchmark ids, got {v!r}", key, section,
+                             index)
+        return [s.strip() for s in v]
+    return v
+
+
+def load_toml(path):
+    """Parse a survey TOML file: ``(data, text)``; SurveyError on any failure."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore
+    path = os.fspath(path)
+    name = os.path.basename(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SurveyError("survey file not found", path) from None
+    except IsADirectoryError:
+        raise SurveyError("expected a survey .toml file, got a folder", path) from None
+    try:
+        text = raw.decode("utf-8")
+        return tomllib.loads(text), text
+    except UnicodeDecodeError as e:
+        raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+
+
+def iso_date(meta, d, key):
+    v = get_value(meta, d, key, None, "epochs")
+    if isinstance(v, (_dt.date,)):
+        return v.isoformat()[:10]
+    try:
+        return _dt.date.fromisoformat(str(v)).isoformat()
+    except ValueError:
+        raise meta.error(f"expected an ISO date YYYY-MM-DD, got {v!r}", key, "epochs") from None
