@@ -1,4 +1,7 @@
-"""Data shipped with the package: the example surveys and the QGIS styles."""
+"""Data shipped with the package: the example surveys and the QGIS styles.
+
+Imports nothing of the package.
+"""
 
 import os
 
