@@ -61,7 +61,7 @@ def demo_out(tmp_path_factory):
 
 def test_default_outputs(demo_out):
     out, _, _ = demo_out
-    assert sorted(digest(out)) == ["map.png", "profile.png", "results.csv", "results.gpkg"]
+    assert sorted(digest(out)) == ["map.png", "profile_P1.png", "results.csv", "results.gpkg"]
     assert hidden(out) == []
 
 
@@ -291,7 +291,7 @@ def test_full_disk_leaves_previous_outputs(tmp_path, capsys, monkeypatch):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), path)
 
     fakes = [(gpkg, "write_gpkg", lambda path, *a, **k: full_disk(path)),
-             (pictures, "profile_picture", lambda res, path, *a, **k: full_disk(path))]
+             (pictures.SectionPainter, "write", lambda self, pid, path: full_disk(path))]
     for target, name, fake in fakes:
         mp = pytest.MonkeyPatch()
         mp.setattr(target, name, fake)

@@ -127,4 +127,4 @@ def test_layers_in_the_utm_zone(salmonfalls):
         assert n1 == pytest.approx(n0 + x * float(v.loc[sid].dN_mm) / 1000, abs=1e-6)
         assert float(v.loc[sid].dE_mm) == pytest.approx(e["dE"], abs=1e-9)
     assert (out / "map.png").stat().st_size > 10000
-    assert (out / "profile.png").stat().st_size > 10000
+    assert all(p.stat().st_size > 10000 for p in out.glob("profile_*.png"))

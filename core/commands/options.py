@@ -42,8 +42,8 @@ def add_output_arguments(sp):
     g.add_argument("--scale", metavar="X",
                    help="exaggeration of the shift vectors and ellipses (> 0; default: "
                         "chosen so that the largest shift is drawn at ~7%% of the site)")
-    g.add_argument("--no-pictures", action="store_true", help="do not write map.png and "
-                                                              "profile.png")
+    g.add_argument("--no-pictures", action="store_true", help="do not write map.png and the "
+                                                              "profile_<id>.png pictures")
 
 
 def _split(values):

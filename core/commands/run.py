@@ -9,7 +9,8 @@ import os
 
 from .options import add_common_arguments, add_output_arguments, output_request, progress_bar
 
-__all__ = ["add_commands", "load_and_reduce", "run_survey"]
+__all__ = ["add_commands", "load_and_reduce", "run_survey", "add_picture_arguments",
+           "picture_request"]
 
 
 def add_commands(sub):
@@ -19,15 +20,37 @@ def add_commands(sub):
     r.add_argument("survey", metavar="SURVEY.toml")
     add_common_arguments(r)
     add_output_arguments(r)
+    add_picture_arguments(r)
     r.set_defaults(handler=lambda args: run_survey(args, args.survey))
     d = sub.add_parser("demo", help="run the bundled example survey",
                        description="Reduce the example survey shipped with profileshift.")
     add_common_arguments(d)
     add_output_arguments(d)
+    add_picture_arguments(d)
     d.set_defaults(handler=run_demo)
     c = sub.add_parser("check", help="validate a survey file without reducing it")
     c.add_argument("survey", metavar="SURVEY.toml")
     c.set_defaults(handler=check_survey)
+
+
+def add_picture_arguments(sp):
+    """--all-profiles and --dem (the pictures' options besides --no-pictures)."""
+    from ..outputs.writing import PROFILE_PICTURE_LIMIT
+    g = sp.add_argument_group("pictures")
+    g.add_argument("--all-profiles", action="store_true",
+                   help="write profile_<id>.png for every profile also past "
+                        f"{PROFILE_PICTURE_LIMIT} profiles (default: the site map only then)")
+    g.add_argument("--dem", metavar="DEM.tif",
+                   help="a terrain model (any GDAL raster, any CRS): a hillshade under the "
+                        "map and the terrain line in each profile section")
+
+
+def picture_request(args):
+    """The :class:`OutputRequest` of the parsed options, with the picture options."""
+    request = output_request(args)
+    request.all_profiles = bool(getattr(args, "all_profiles", False))
+    request.dem = getattr(args, "dem", None)
+    return request
 
 
 def _say(args, *msg):
@@ -50,14 +73,17 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True):
 
 def run_survey(args, path):
     """Reduce the survey at ``path`` and write the requested outputs."""
-    from ..outputs.writing import write_outputs
-    request = output_request(args)
+    from ..outputs.writing import pictures_note, write_outputs
+    request = picture_request(args)
     bar = progress_bar(args)
     survey, res = load_and_reduce(path, args.method, bar)
     inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
     written = write_outputs(res, survey, args.output, request, inputs, bar)
     for w in res.meta["warnings"]:
         _say(args, f"warning: {w}")
+    note = pictures_note(res, request)
+    if note:
+        _say(args, f"note: {note}")
     if getattr(args, "verbose", False):
         _print_details(res)
     _say(args, f"{survey.name}: {len(res)} benchmarks, method {res.meta['method']}, epochs "

@@ -1,10 +1,12 @@
 """All outputs of a run written at once: results.csv, GeoPackage or files, pictures.
 
 ``OUTDIR`` receives, by default, ``results.csv``, ``results.gpkg`` (styled
-layers) and the pictures ``map.png`` and ``profile.png``; an
+layers) and the pictures: the site map ``map.png`` and one section picture
+``profile_<id>.png`` per profile (past :data:`PROFILE_PICTURE_LIMIT`
+profiles the site map only, unless ``all_profiles``); an
 :class:`OutputRequest` picks among csv, gpkg, geojson (one file per layer) and
-shp (one shapefile per layer), the layers, the vector exaggeration and whether
-the pictures are drawn.  :func:`write_epoch_outputs` does the same for many
+shp (one shapefile per layer), the layers, the vector exaggeration, whether
+the pictures are drawn and the DEM under them.  :func:`write_epoch_outputs` does the same for many
 series.
 
 Writing is all or nothing: every option, name and dependency is checked
@@ -23,26 +25,53 @@ from .progress import ProgressBar
 from ..input.errors import SurveyError
 
 __all__ = ["OutputRequest", "write_outputs", "write_epoch_outputs", "output_names",
+           "picture_plan", "pictures_note", "open_terrain", "PROFILE_PICTURE_LIMIT",
            "FORMATS", "DEFAULT_FORMATS", "PICTURES", "TermAsInterrupt"]
 
 FORMATS = ("csv", "gpkg", "geojson", "shp")
 DEFAULT_FORMATS = ("csv", "gpkg")
-PICTURES = ("map.png", "profile.png")
+PICTURES = ("map.png",)       # and profile_<id>.png, see picture_plan
+#: past this many profiles a run writes the site map only (``all_profiles`` for the rest)
+PROFILE_PICTURE_LIMIT = 50
 
 
 @dataclass
 class OutputRequest:
-    """What to write: formats, layers, exaggeration, pictures, and whether an
-    existing output may be replaced."""
+    """What to write: formats, layers, exaggeration, pictures (every section picture
+    past the limit with ``all_profiles``; a DEM under them), and whether an existing
+    output may be replaced."""
     formats: list = field(default_factory=lambda: list(DEFAULT_FORMATS))
     layers: list = field(default_factory=lambda: list(LAYER_NAMES[::-1]))
     scale: float = None
     pictures: bool = True
     overwrite: bool = False
+    all_profiles: bool = False
+    dem: str = None
+
+
+def picture_plan(results, request):
+    """The pictures a run writes: (names, [(profile id, name)], profiles left out)."""
+    if not request.pictures:
+        return [], [], 0
+    from .pictures import section_picture_names
+    ids = [p["id"] for p in results.meta.get("profiles", [])]
+    if len(ids) > PROFILE_PICTURE_LIMIT and not request.all_profiles:
+        return list(PICTURES), [], len(ids)
+    sections = list(zip(ids, section_picture_names(ids)))
+    return list(PICTURES) + [n for _, n in sections], sections, 0
+
+
+def pictures_note(results, request):
+    """One line for the user when the section pictures were left out, else None."""
+    left = picture_plan(results, request)[2]
+    if not left:
+        return None
+    return (f"{left} profiles: wrote the site map only; pass --all-profiles for one "
+            f"section picture per profile (profile_<id>.png)")
 
 
 def output_names(formats, layers, pictures):
-    """File names written into OUTDIR for these options."""
+    """File names written into OUTDIR for these options (``pictures``: their names)."""
     from .gpkg import expected_files
     names = []
     for f in formats:
@@ -53,9 +82,7 @@ def output_names(formats, layers, pictures):
         else:
             for n in layers:
                 names += expected_files(f, n)
-    if pictures:
-        names += list(PICTURES)
-    return names
+    return names + list(pictures or [])
 
 
 class TermAsInterrupt:
@@ -117,10 +144,12 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     formats, layers, scale = request.formats, request.layers, request.scale
     pictures = request.pictures
     bar = progress or ProgressBar(False)
-    names = output_names(formats, layers, pictures)
+    pics, sections, _ = picture_plan(results, request)
+    names = output_names(formats, layers, pics)
     prepare_outdir(outdir, names, request.overwrite, inputs)
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
+    terrain = open_terrain(request.dem, results) if pictures and request.dem else None
 
     # ---- compute everything in memory --------------------------------------
     from . import gpkg as G
@@ -147,14 +176,31 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
                 written += _write_format(batch, f, results, frames, layers, ex, outdir)
                 tick(len(written) - done[0])
             if pictures:
-                from . import pictures as P
-                batch.write("map.png", lambda p: P.map_picture(results, p, exaggeration=ex))
-                tick()
-                batch.write("profile.png", lambda p: P.profile_picture(results, p))
-                tick()
-                written += list(PICTURES)
+                written += _write_pictures(batch, results, scale, sections, terrain, tick)
     bar.close()
     return [os.path.join(outdir, n) for n in written]
+
+
+def open_terrain(dem, results):
+    """The :class:`.terrain.Terrain` of the DEM file ``dem`` over the site of ``results``
+    (checked: readable, with a CRS the survey's can be transformed to, covering every
+    benchmark); SurveyError naming the file otherwise."""
+    from .dem import open_dem
+    return open_dem(dem, results)
+
+
+def _write_pictures(batch, results, scale, sections, terrain, tick):
+    """Stage map.png and the section pictures; return their names.  The map
+    exaggerates the vectors by ``scale`` (None: :func:`.pictures.map_exaggeration`)."""
+    from . import pictures as P
+    batch.write("map.png", lambda p: P.map_picture(results, p, exaggeration=scale,
+                                                   terrain=terrain))
+    tick()
+    painter = P.SectionPainter(results, terrain=terrain) if sections else None
+    for pid, n in sections:
+        batch.write(n, lambda p, pid=pid: painter.write(pid, p))
+        tick()
+    return list(PICTURES) + [n for _, n in sections]
 
 
 def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
@@ -181,11 +227,6 @@ def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
     return written
 
 
-def _safe(s):
-    """A profile id as part of a file name."""
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(s))
-
-
 def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
                         scale=None):
     """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png
@@ -194,7 +235,8 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
     from .atomic import AtomicBatch, prepare_outdir
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
     profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
+    from .pictures import safe_name
+    pics = [f"history_{safe_name(p)}.png" for p in profiles] if pictures else []
     names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
              + pics)
     prepare_outdir(out, names, overwrite, inputs)
