@@ -615,9 +615,10 @@ def _draw_section(ax, results, rows, role, ch, p, terrain):
     along = np.asarray(c["d_along_common_mm"], float)[rows]
     dH = np.asarray(c["dH_mm"], float)[rows]
     length = float(p.get("length_m", np.nanmax(ch) if len(ch) else 1.0) or 1.0)
+    th = np.zeros(0)
     if terrain is not None and "E" in p:
         tch, th = terrain.section(p)
-        ax.fill_between(tch, th, np.nanmin(th) - 1e3, color="#e9dfcf", zorder=0)
+        ax.fill_between(tch, th, np.nanmin(th) - 1e4, color="#e9dfcf", zorder=0)
         ax.plot(tch, th, "-", color="#8a6d3b", lw=1.3, zorder=1, label="terrain (DEM)")
     else:
         ax.plot(ch, H, "-", color="#bbbbbb", lw=1.0, zorder=1, label="benchmark heights")
@@ -633,7 +634,7 @@ def _draw_section(ax, results, rows, role, ch, p, terrain):
     fin = ch[np.isfinite(ch)]
     x0, x1 = min(0.0, *fin) if len(fin) else 0.0, max(length, *fin) if len(fin) else length
     ax.set_xlim(x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0))
-    _section_limits(ax, ch, H, ok, ex, along, dH, terrain is not None and "E" in p)
+    _section_limits(ax, H, ok, ex, dH, th)
     ax.set_ylabel("height (m)", fontsize=9)
     ax.grid(True, color="#eeeeee", lw=0.6)
     ax.tick_params(labelsize=8)
@@ -642,18 +643,15 @@ def _draw_section(ax, results, rows, role, ch, p, terrain):
               title=f"vertical exaggeration \u00d7{ve:.1f}" if ve else None, title_fontsize=7.5)
 
 
-def _section_limits(ax, ch, H, ok, ex, along, dH, has_terrain):
-    ys = [H[np.isfinite(H)]]
+def _section_limits(ax, H, ok, ex, dH, terrain_heights):
+    """Height limits: the benchmarks, the tips of their vectors and the terrain."""
+    ys = [H[np.isfinite(H)], terrain_heights[np.isfinite(terrain_heights)]]
     if ok.any():
         ys.append(H[ok] + ex * dH[ok] / 1000.0)
-    y = np.concatenate(ys) if ys else np.zeros(1)
+    y = np.concatenate(ys)
     if not len(y):
         return
-    if has_terrain:
-        lo, hi = ax.get_ylim()
-        lo, hi = max(lo, y.min() - 0.5 * (np.ptp(y) + 1.0)), max(hi, y.max())
-    else:
-        lo, hi = y.min(), y.max()
+    lo, hi = float(y.min()), float(y.max())
     pad = 0.12 * max(hi - lo, 1.0)
     ax.set_ylim(lo - pad, hi + pad)
 
