@@ -9,7 +9,7 @@ need them, so ``profileshift --help`` starts fast.
 import argparse
 import sys
 
-from . import epochs, run, stereo
+from . import epochs, report, run, stereo
 from ..input.errors import SurveyError
 
 __all__ = ["main"]
@@ -26,6 +26,7 @@ def _parser():
     run.add_commands(sub)
     stereo.add_command(sub)
     epochs.add_command(sub)
+    report.add_command(sub)
     return p
 
 
@@ -33,6 +34,7 @@ def main(argv=None):
     """Entry point; returns the exit status."""
     parser = _parser()
     args = parser.parse_args(argv)
+    args.argv = list(argv) if argv is not None else sys.argv[1:]
     if not hasattr(args, "handler"):
         parser.print_help()
         return 2

@@ -1,0 +1,108 @@
+"""``report.html`` and ``report.pdf`` of a run, written all or nothing.
+
+:func:`write_report` checks everything first (output names, ``overwrite``,
+outputs equal to inputs, the CRS, the libraries, the DEM), then draws the
+figures into a temporary folder, builds the :class:`.report_content.Report`
+once and writes the requested formats from it into the staging folder of an
+:class:`.atomic.AtomicBatch`; a bad DEM, an error or an interrupt leaves no
+partial report.
+"""
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+from .progress import ProgressBar
+from ..input.errors import SurveyError
+
+__all__ = ["ReportRequest", "write_report", "report_names", "REPORT_FORMATS"]
+
+REPORT_FORMATS = ("html", "pdf")
+
+
+@dataclass
+class ReportRequest:
+    """What to write: the formats (html, pdf), a DEM, whether outputs may be replaced."""
+    formats: list = field(default_factory=lambda: list(REPORT_FORMATS))
+    dem: str = None
+    overwrite: bool = False
+
+
+def report_names(formats):
+    return [f"report.{f}" for f in formats]
+
+
+def _check(results, survey, request):
+    from ..input.crs import check_projected_metres
+    from .pictures import need_matplotlib
+    for f in request.formats:
+        if f not in REPORT_FORMATS:
+            raise SurveyError(f"--format: unknown report format {f!r}: expected some of "
+                              f"{', '.join(REPORT_FORMATS)}")
+    src = getattr(survey, "source", None) if survey is not None else None
+    check_projected_metres(results.meta.get("crs"),
+                           (os.path.basename(src) if src else None, None, "crs"))
+    need_matplotlib()
+    if "pdf" in request.formats:
+        from .report_pdf import need_reportlab
+        need_reportlab()
+
+
+def write_report(results, survey, outdir, request, inputs, command_line, options=None,
+                 epochs=None, progress=None):
+    """Write the report of ``results`` into ``outdir``; return the paths written.
+
+    Parameters
+    ----------
+    results : Results
+        The pair reported (for many series: the reference-to-last pair).
+    survey : Survey or None
+    outdir : str
+    request : ReportRequest
+    inputs : sequence of str
+        Input files: never replaced, listed with their SHA-256 in the lineage.
+    command_line : str
+    options : dict, optional
+        The options to list in the lineage.
+    epochs : EpochResults, optional
+        Many series: adds the history pictures and the velocities.
+    progress : ProgressBar, optional
+    """
+    from .atomic import AtomicBatch, prepare_outdir
+    from .report_content import build_report, lineage
+    from .writing import TermAsInterrupt
+    bar = progress or ProgressBar(False)
+    names = report_names(request.formats)
+    prepare_outdir(outdir, names, request.overwrite, inputs)
+    _check(results, survey, request)
+    terrain = None
+    if request.dem:
+        from .dem import open_dem
+        terrain = open_dem(request.dem, results)
+    info = lineage(list(inputs) + ([request.dem] if request.dem else []), options or {},
+                   command_line)
+    work = tempfile.mkdtemp(prefix="profileshift-report-")
+    try:
+        with TermAsInterrupt():
+            bar.stage("drawing", 0.5, 0.85)
+            rep = build_report(results, survey, work, info, epochs=epochs, terrain=terrain,
+                               progress=bar)
+            with AtomicBatch(outdir) as batch:
+                _write_formats(batch, rep, request.formats, bar)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    bar.close()
+    return [os.path.join(outdir, n) for n in names]
+
+
+def _write_formats(batch, rep, formats, bar):
+    if "html" in formats:
+        from .report_html import write_html
+        bar.stage("html", 0.85, 0.9)
+        batch.write("report.html", lambda p: write_html(rep, p, progress=bar))
+    if "pdf" in formats:
+        from .report_pdf import write_pdf
+        bar.stage("pdf", 0.9, 1.0)
+        batch.write("report.pdf", lambda p: write_pdf(rep, p))
+        bar(1.0)
