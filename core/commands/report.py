@@ -80,8 +80,9 @@ def run_report(args):
                    dem=args.dem or "none",
                    **{f"survey {k}": v for k, v in (survey.options or {}).items()
                       if k != "table_paths"})
+    from .. import __version__
     written = write_report(results, survey, args.output, request, inputs, command, options,
-                           epochs=epochs, progress=bar)
+                           epochs=epochs, progress=bar, software=f"profileshift {__version__}")
     if not args.quiet:
         for w in results.meta.get("warnings", []):
             print(f"warning: {w}")

@@ -50,7 +50,7 @@ def _check(results, survey, request):
 
 
 def write_report(results, survey, outdir, request, inputs, command_line, options=None,
-                 epochs=None, progress=None):
+                 epochs=None, progress=None, software="profileshift"):
     """Write the report of ``results`` into ``outdir``; return the paths written.
 
     Parameters
@@ -68,6 +68,8 @@ def write_report(results, survey, outdir, request, inputs, command_line, options
     epochs : EpochResults, optional
         Many series: adds the history pictures and the velocities.
     progress : ProgressBar, optional
+    software : str
+        Name and version, for the title block.
     """
     from .atomic import AtomicBatch, prepare_outdir
     from .report_content import build_report, lineage
@@ -81,7 +83,7 @@ def write_report(results, survey, outdir, request, inputs, command_line, options
         from .dem import open_dem
         terrain = open_dem(request.dem, results)
     info = lineage(list(inputs) + ([request.dem] if request.dem else []), options or {},
-                   command_line)
+                   command_line, software)
     work = tempfile.mkdtemp(prefix="profileshift-report-")
     try:
         with TermAsInterrupt():

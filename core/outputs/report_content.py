@@ -100,7 +100,7 @@ def build_report(results, survey, workdir, lineage_info, epochs=None, terrain=No
     meta = results.meta
     rep = Report(meta.get("survey", "") or "profileshift report", _subtitle(meta, epochs))
     tick = progress or (lambda f: None)
-    _title_block(rep, results, epochs, terrain)
+    _title_block(rep, results, epochs, terrain, lineage_info.get("software", "profileshift"))
     _summary(rep, results)
     _site_map(rep, results, workdir, terrain, map_dpi)
     _profiles(rep, results, workdir, terrain, section_dpi, tick)
@@ -121,8 +121,7 @@ def _subtitle(meta, epochs):
     return f"monitoring report: epochs {e[0]} \u2192 {e[1]}"
 
 
-def _title_block(rep, results, epochs, terrain):
-    from .. import __version__
+def _title_block(rep, results, epochs, terrain, software):
     meta = results.meta
     cs = meta.get("crs_site") or {}
     rows = [("site", meta.get("survey", "")),
@@ -131,7 +130,7 @@ def _title_block(rep, results, epochs, terrain):
                        f"{'Burak (1978), corrected' if meta.get('method') == 'paper' else METHOD_TEXT.get(meta.get('method'), '')})"),
             ("CRS", f"{meta.get('crs', '')}" + (f" ({cs['crs_name']})" if cs.get("crs_name")
                                                 else "")),
-            ("software", f"profileshift {__version__}")]
+            ("software", software)]
     if terrain is not None:
         rows.append(("terrain", f"{os.path.basename(terrain.path)} ({terrain.crs_name})"))
     rep.add("kv", rows)
@@ -381,8 +380,9 @@ def _adjustment_table(rep, results):
             rows=rows, numeric=[False, True, True, True, False, True, False], kind="adjustment"))
 
 
-def lineage(inputs, options, command_line):
-    """The lineage block: input files with their size and SHA-256, options, command line.
+def lineage(inputs, options, command_line, software="profileshift"):
+    """The lineage block: input files with their size and SHA-256, options, command line,
+    and the software (name and version) for the title block.
 
     Parameters
     ----------
@@ -390,6 +390,7 @@ def lineage(inputs, options, command_line):
         Paths of the input files (survey file, tables, DEM).
     options : dict
     command_line : str
+    software : str
     """
     files = []
     for p in inputs:
@@ -400,7 +401,8 @@ def lineage(inputs, options, command_line):
             for chunk in iter(lambda: fh.read(1 << 20), b""):
                 h.update(chunk)
         files.append((os.path.abspath(p), os.path.getsize(p), h.hexdigest()))
-    return dict(files=files, options=dict(options), command_line=command_line)
+    return dict(files=files, options=dict(options), command_line=command_line,
+                software=software)
 
 
 def _lineage(rep, info):
