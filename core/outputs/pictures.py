@@ -552,11 +552,13 @@ class SectionPainter:
         self.results, self.dpi, self.terrain = results, dpi, terrain
         self.rows = ProfileRows(results)
         self.fig = _figure(10.0, 10.0, dpi)
+        self.axes = _section_axes(self.fig)
 
     def write(self, pid, path):
         """Write the picture of profile ``pid`` to ``path`` (PNG)."""
-        _section_figure(self.fig, self.results, self.rows, pid, self.terrain)
-        _save(self.fig, path, self.dpi)
+        _clear_section(self.fig, self.axes)
+        _section_figure(self.fig, self.axes, self.results, self.rows, pid, self.terrain)
+        self.fig.savefig(path, format="png", dpi=self.dpi)
 
 
 def section_pictures(results, targets, dpi=110, terrain=None, progress=None):
@@ -582,15 +584,38 @@ SECTION_PANELS = (("d_across_common_mm", "sigma_across", "across (mm)\nright of 
                   ("dH_mm", "m_dH_mm", "vertical dH (mm)\nup +", "#7d3c98"))
 
 
-def _section_figure(fig, results, pr, pid, terrain):
-    """Draw the picture of profile ``pid`` on the (cleared) figure ``fig``."""
+def _section_axes(fig):
+    """The four panels of a section picture: the section, across, along, vertical."""
+    gs = fig.add_gridspec(4, 1, height_ratios=[1.35, 1, 1, 1], left=0.11, right=0.97,
+                          top=0.855, bottom=0.09, hspace=0.16)
+    axes = [fig.add_subplot(gs[0])]
+    axes += [fig.add_subplot(gs[i], sharex=axes[0]) for i in (1, 2, 3)]
+    for ax in axes:
+        ax.grid(True, color="#eeeeee", lw=0.6)
+        ax.tick_params(labelsize=8)
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("chainage along the common line (m)")
+    return axes
+
+
+def _clear_section(fig, axes):
+    """Remove the previous profile's artists, keep the panels (faster than new axes)."""
+    for ax in axes:
+        for a in list(ax.lines) + list(ax.collections) + list(ax.texts) + list(ax.patches) \
+                + list(ax.images) + ([ax.get_legend()] if ax.get_legend() else []):
+            a.remove()
+        ax.relim()
+        ax.set_autoscale_on(True)
+    for a in list(fig.texts) + list(fig.legends):
+        a.remove()
+
+
+def _section_figure(fig, axes, results, pr, pid, terrain):
+    """Draw the picture of profile ``pid`` on the panels ``axes`` of ``fig``."""
     c, meta = results.columns, results.meta
     rows = pr.of(pid)
     p = pr.info.get(pid, {})
-    gs = fig.add_gridspec(4, 1, height_ratios=[1.35, 1, 1, 1], left=0.11, right=0.97,
-                          top=0.88, bottom=0.09, hspace=0.16)
-    axes = [fig.add_subplot(gs[0])]
-    axes += [fig.add_subplot(gs[i], sharex=axes[0]) for i in (1, 2, 3)]
     role = _strings(c["role"])[rows]
     ch = np.asarray(c["chainage_m"], float)[rows]
     _draw_section(axes[0], results, rows, role, ch, p, terrain)
@@ -602,9 +627,6 @@ def _section_figure(fig, results, pr, pid, terrain):
         handles = handles or hs
     _mark_ends(axes[1:], ch, role)
     _label_ids(axes[0], ch, _strings(c["id"])[rows], role)
-    for ax in axes[:-1]:
-        ax.tick_params(labelbottom=False)
-    axes[-1].set_xlabel("chainage along the common line (m)")
     _section_titles(fig, meta, p, pid, handles)
 
 
@@ -636,8 +658,6 @@ def _draw_section(ax, results, rows, role, ch, p, terrain):
     ax.set_xlim(x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0))
     _section_limits(ax, H, ok, ex, dH, th)
     ax.set_ylabel("height (m)", fontsize=9)
-    ax.grid(True, color="#eeeeee", lw=0.6)
-    ax.tick_params(labelsize=8)
     ve = _vertical_exaggeration(ax)
     ax.legend(loc="best", fontsize=7.5, framealpha=0.9,
               title=f"vertical exaggeration \u00d7{ve:.1f}" if ve else None, title_fontsize=7.5)
@@ -687,8 +707,6 @@ def _draw_component(ax, ch, y, err, role, colour, label):
     ax.errorbar(ch, y, yerr=np.where(np.isfinite(err), err, 0.0), fmt="none", ecolor=colour,
                 elinewidth=1.2, capsize=3, zorder=3)
     hs = _scatter_roles(ax, ch, y, role, colour, 0.8)
-    ax.grid(True, color="#eeeeee", lw=0.6)
-    ax.tick_params(labelsize=8)
     ax.set_ylabel(label, fontsize=9)
     ylo, yhi = ax.get_ylim()
     pad = 0.12 * (yhi - ylo)
@@ -703,21 +721,32 @@ def _mark_ends(axes, ch, role):
             ax.axvline(x, color="#444444", lw=0.7, ls=":", zorder=0)
 
 
-def _label_ids(ax, ch, ids, role, limit=60):
-    """Benchmark ids above the section (every k-th past ``limit``)."""
-    step = max(1, int(math.ceil(len(ids) / limit)))
-    rot = 90 if len(ids) > 20 else 0
+def _label_ids(ax, ch, ids, role, fontsize=7):
+    """Benchmark ids above the section: level when they fit between their
+    neighbours, else turned upright; every k-th when even that would overlap."""
+    if not len(ids):
+        return
+    x0, x1 = ax.get_xlim()
+    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72.0
+    pt = width_pt / max(x1 - x0, 1e-9)                       # points per metre
+    gap = np.diff(np.sort(ch[np.isfinite(ch)])) * pt
+    need = 0.62 * fontsize * max(len(s) for s in ids) + 2.0  # a label's width, points
+    upright = len(gap) > 0 and float(gap.min()) < need
+    step = 1
+    if upright and len(gap):
+        step = max(1, int(math.ceil((fontsize + 1.0) / max(float(np.median(gap)), 1e-9))))
     for i in range(0, len(ids), step):
         ax.annotate(ids[i], (ch[i], 1.0), xycoords=("data", "axes fraction"), xytext=(0, 3),
-                    textcoords="offset points", ha="center", va="bottom", fontsize=7,
-                    rotation=rot, weight="bold" if role[i] in ("station", "target") else None)
+                    textcoords="offset points", ha="center", va="bottom", fontsize=fontsize,
+                    rotation=90 if upright else 0,
+                    weight="bold" if role[i] in ("station", "target") else None)
 
 
 def _section_titles(fig, meta, p, pid, handles):
     t1, t2 = _title(meta)
     cl = p.get("common_line", ["?", "?"])
     fig.suptitle(f"{t1} \u2014 profile {pid}\n{t2}", fontsize=11, weight="bold", y=0.985)
-    fig.text(0.5, 0.918, f"common line {cl[0]} \u2192 {cl[1]}, grid azimuth "
+    fig.text(0.5, 0.925, f"common line {cl[0]} \u2192 {cl[1]}, grid azimuth "
              f"{p.get('azimuth_deg', float('nan')):.2f}\u00b0, length "
              f"{p.get('length_m', float('nan')):.1f} m; shifts in the common-line frame",
              ha="center", fontsize=9, color="#333333")
