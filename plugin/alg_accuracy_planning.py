@@ -18,18 +18,11 @@ from qgis.PyQt.QtCore import QVariant
 
 from ..core.input.errors import SurveyError
 from ..core.method import accuracy_plan
-from .common import (
-    Canceled,
-    ProfileShiftAlgorithm,
-    attribute_rows,
-    check_projected_metres,
-    geometries,
-    progress_callback,
-    qgis_factors,
-    source_name,
-    transform_to,
-    write_features,
-)
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres, qgis_factors, transform_to
+from .tools.features import attribute_rows, geometries, write_features
+from .tools.feedback import Canceled, progress_callback
+from .tools.reading import source_name
 
 POINT_FIELDS = ("alignment", "distance_m", "offset_m", "mp_dX_mm", "mp_dZ_mm", "m_along_mm",
                 "mp_dX_control_mm", "mp_dZ_control_mm", "control_distance_m", "relative_dX")

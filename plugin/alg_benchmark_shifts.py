@@ -2,7 +2,6 @@
 
 import re
 
-import numpy as np
 from qgis.core import (
     QgsProcessing,
     QgsProcessingException,
@@ -15,20 +14,11 @@ from qgis.core import (
 from ..core.input import survey as core_survey
 from ..core.input.errors import SurveyError
 from ..core.input.tables import RawTable
-from ..core.method.dispatch import reduce_survey
-from .common import (
-    Canceled,
-    ProfileShiftAlgorithm,
-    bulk_layer,
-    bulk_work,
-    check_projected_metres,
-    crs_label,
-    progress_callback,
-    source_name,
-    survey_grid_scale,
-    table_from_source,
-)
-from .result_layers import HELP_OUTPUTS, add_output_parameters, write_result_layers
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres, crs_label
+from .tools.feedback import bulk_work, Canceled
+from .tools.reading import bulk_layer, source_name, table_from_source
+from .tools.result_layers import HELP_OUTPUTS, add_output_parameters, reduce_and_write
 
 METHODS = ("rigorous", "paper")
 ALIGNMENT_KEYS = ("id", "profile", "station", "target", "controls", "instrument_height_m",
@@ -237,23 +227,3 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
             raise QgsProcessingException(str(e))
         except Canceled:
             raise QgsProcessingException(self.tr("Canceled: no output written"))
-
-
-def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=None):
-    """Grid scale from QGIS, the core's reduction, the result layers."""
-    k, add_lineage = survey_grid_scale(survey, crs, context)
-    ks = np.atleast_1d(np.asarray(k, float))
-    feedback.pushInfo("grid scale factor per alignment: %s" % (
-        ", ".join("%.9f" % v for v in ks) if ks.size <= 10 else
-        "%.9f to %.9f (%d alignments)" % (ks.min(), ks.max(), ks.size)))
-    if feedback.isCanceled():
-        raise Canceled()
-    results = reduce_survey(survey, method=method, grid_scale=k,
-                                      progress=progress_callback(feedback, 20, 50))
-    add_lineage(results)
-    for w in results.meta.get("warnings", []):
-        feedback.pushWarning("warning: " + w) if hasattr(feedback, "pushWarning") \
-            else feedback.reportError("warning: " + w)
-    feedback.pushInfo("%s: %d benchmarks, method %s, epochs %s -> %s" % (
-        survey.name, len(results), results.meta["method"], survey.epochs[0], survey.epochs[1]))
-    return write_result_layers(alg, parameters, context, feedback, results, crs, 50, 100)

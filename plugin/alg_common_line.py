@@ -17,19 +17,11 @@ from qgis.PyQt.QtCore import QVariant
 from ..core.input.errors import SurveyError
 from ..core.input.tables import RawTable
 from ..core.method import frames
-from .common import (
-    CHUNK,
-    Canceled,
-    ProfileShiftAlgorithm,
-    bulk_work,
-    check_fields,
-    check_projected_metres,
-    column_values,
-    source_name,
-    transform_to,
-    write_features,
-)
-from .common import _clean_column
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres, transform_to
+from .tools.features import column_values, write_features
+from .tools.feedback import bulk_work, Canceled, CHUNK
+from .tools.reading import check_fields, clean_column, source_name
 
 
 def line_ends(geometry):
@@ -181,7 +173,7 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
         header = [f.name() for f in src.fields()]
         rows = [feat.attributes() for feat in feats]
         if rows:
-            cols = [_clean_column(list(c)) for c in zip(*rows)]
+            cols = [clean_column(list(c)) for c in zip(*rows)]
             rows = [list(r) for r in zip(*cols)]
         table = RawTable.from_rows(name, header, rows, [f.id() for f in feats])
         dX = table.floats(f_dx, allow_empty=True)

@@ -23,21 +23,11 @@ from ..core.input.errors import SurveyError
 from ..core.input.tables import RawTable
 from ..core.method import frames
 from ..core.outputs import layers
-from .common import (
-    CHUNK,
-    Canceled,
-    ProfileShiftAlgorithm,
-    _clean_column,
-    bulk_work,
-    check_fields,
-    check_projected_metres,
-    column_values,
-    geometries,
-    qgis_factors,
-    source_name,
-    transform_to,
-    write_features,
-)
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres, qgis_factors, transform_to
+from .tools.features import column_values, geometries, write_features
+from .tools.feedback import bulk_work, Canceled, CHUNK
+from .tools.reading import check_fields, clean_column, source_name
 
 MODES = ("map components dE, dN (grid mm)", "alignment components across, along + azimuth")
 
@@ -194,7 +184,7 @@ size, mm), major_azimuth_deg.</p>
         header = [fl.name() for fl in src.fields()]
         rows = [feat.attributes() for feat in feats]
         if rows:
-            cols = [_clean_column(list(c)) for c in zip(*rows)]
+            cols = [clean_column(list(c)) for c in zip(*rows)]
             rows = [list(r) for r in zip(*cols)]
         table = RawTable.from_rows(name, header, rows, [ft.id() for ft in feats])
         if mode == 0:

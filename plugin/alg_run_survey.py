@@ -9,9 +9,10 @@ from qgis.core import (
 
 from ..core.input import survey as core_survey
 from ..core.input.errors import SurveyError
-from .alg_benchmark_shifts import reduce_and_write
-from .common import Canceled, ProfileShiftAlgorithm, bulk_work, check_projected_metres
-from .result_layers import HELP_OUTPUTS, add_output_parameters
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres
+from .tools.feedback import bulk_work, Canceled
+from .tools.result_layers import HELP_OUTPUTS, add_output_parameters, reduce_and_write
 
 METHOD_CHOICES = ("as in the survey file", "rigorous", "paper")
 

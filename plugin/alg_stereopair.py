@@ -30,17 +30,11 @@ from qgis.PyQt.QtCore import QVariant
 from ..core.input.errors import SurveyError
 from ..core.input.stereopair import stereopair_table_from_raw
 from ..core.method import stereo
-from .common import (
-    Canceled,
-    ProfileShiftAlgorithm,
-    check_fields,
-    check_projected_metres,
-    column_values,
-    qgis_factors,
-    source_name,
-    table_from_source,
-    write_features,
-)
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.crs import check_projected_metres, qgis_factors
+from .tools.features import column_values, write_features
+from .tools.feedback import Canceled
+from .tools.reading import check_fields, source_name, table_from_source
 
 METHODS = ("midpoint", "left")
 

@@ -1,13 +1,10 @@
 """The profileshift Processing provider."""
 
-import os
-
 from qgis.core import QgsProcessingProvider
 from qgis.PyQt.QtGui import QIcon
 
 from .algorithms import ALGORITHMS
-
-ICON_PATH = os.path.join(os.path.dirname(os.path.dirname(__file__)), "resources", "icon.svg")
+from .paths import ICON_PATH
 
 
 class ProfileShiftProvider(QgsProcessingProvider):

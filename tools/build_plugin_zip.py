@@ -5,7 +5,8 @@ The zip holds one top folder, ``profileshift_qgis/`` (the installed plugin's
 folder name; it must differ from the pip package's import name
 ``profileshift``), containing the root ``__init__.py``, ``LICENSE``,
 ``metadata.txt``, ``core/`` (Python files and its data), ``plugin/`` and
-``resources/``.  Tests, caches, dot files, bench, docs and tools stay out.
+``resources/``.  Tests, caches and dot files stay out (the repository's bench/,
+docs/ and tools/ are not walked).
 The version comes from metadata.txt.  Standard library only; the archive is
 reproducible (sorted entries, fixed timestamps).
 
@@ -23,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 TOP_FOLDER = "profileshift_qgis"
 TOP_FILES = ("__init__.py", "LICENSE", "metadata.txt")
 TOP_DIRS = ("core", "plugin", "resources")
-EXCLUDED_DIRS = {"__pycache__", "tests", "test", "bench", "docs", "tools", "build", "dist"}
+EXCLUDED_DIRS = {"__pycache__", "tests", "test", "build", "dist"}   # inside core/, plugin/, resources/
 EXCLUDED_SUFFIXES = (".pyc", ".pyo", ".orig", ".rej", ".swp", "~")
 ZIP_DATE = (2020, 1, 1, 0, 0, 0)
 

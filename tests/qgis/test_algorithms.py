@@ -265,8 +265,8 @@ def test_accuracy_planning_equals_the_core(run_algorithm):
     E, N, H, d = plan.points_along(S, O, 50.0)
     assert got["alignment"] == ["A9"] * len(E)
     # the plugin's k at the mid-point (QGIS) -- the plan's numbers for that k
-    common = importlib.import_module(c.__name__.rsplit(".", 1)[0] + ".plugin.common")
-    k = common.qgis_factors(QgsCoordinateReferenceSystem("EPSG:32635"), [(S[0] + O[0]) / 2],
+    tools_crs = importlib.import_module(c.__name__.rsplit(".", 1)[0] + ".plugin.tools.crs")
+    k = tools_crs.qgis_factors(QgsCoordinateReferenceSystem("EPSG:32635"), [(S[0] + O[0]) / 2],
                             [(S[1] + O[1]) / 2], [(S[2] + O[2]) / 2])["combined"][0]
     assert abs(50.0 / got["distance_m"][0] - k) < 1e-9
     ref = plan.plan(190.0, S, O, E, N, H, instrument_height_m=1.5, sigma_parallax_mm=0.005,

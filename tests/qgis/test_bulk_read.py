@@ -23,7 +23,8 @@ TEXT = {"id", "profile", "alignment", "pass"}
 
 
 def _common(plugin_package):
-    return importlib.import_module(PLUGIN_NAME + ".plugin.common")
+    """The plugin's layer reading helpers."""
+    return importlib.import_module(PLUGIN_NAME + ".plugin.tools.reading")
 
 
 def _gpkg(folder, table, edit=None):

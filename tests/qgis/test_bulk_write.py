@@ -23,9 +23,10 @@ from plugin_harness import PLUGIN_NAME
 KEYS = ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES")
 
 
-def _common():
+def _tools(module):
+    """One of the plugin's helper modules (plugin/tools/)."""
     import importlib
-    return importlib.import_module(PLUGIN_NAME + ".plugin.common")
+    return importlib.import_module(PLUGIN_NAME + ".plugin.tools." + module)
 
 
 def _features(layer):
@@ -145,22 +146,21 @@ def test_two_layers_in_one_geopackage(run_algorithm, tmp_path):
 
 
 def test_destination_parsing_and_the_provider_fallback(tmp_path):
-    common = _common()
     p = tmp_path / "x.gpkg"
-    assert common.gpkg_destination(str(p)) is None          # not there yet
+    assert _tools("sinks").gpkg_destination(str(p)) is None          # not there yet
     p.write_bytes(b"")
-    assert common.gpkg_destination(str(p)) == (str(p), None)
-    assert common.gpkg_destination(str(p) + "|layername=vectors") == (str(p), "vectors")
-    assert common.gpkg_destination(str(p) + "|subset=\"a\" > 1") is None
-    assert common.gpkg_destination(str(tmp_path / "x.shp")) is None
-    assert common.gpkg_destination("memory:abc") is None
+    assert _tools("sinks").gpkg_destination(str(p)) == (str(p), None)
+    assert _tools("sinks").gpkg_destination(str(p) + "|layername=vectors") == (str(p), "vectors")
+    assert _tools("sinks").gpkg_destination(str(p) + "|subset=\"a\" > 1") is None
+    assert _tools("sinks").gpkg_destination(str(tmp_path / "x.shp")) is None
+    assert _tools("sinks").gpkg_destination("memory:abc") is None
     p.unlink()
     # the fallback (features through the layer's provider) writes the same rows
     from qgis.core import (QgsCoordinateReferenceSystem, QgsCoordinateTransformContext,
                            QgsVectorFileWriter, QgsWkbTypes)
     cols = {"id": np.array(["a", "b", "c"], dtype=object), "v": np.array([1.5, np.nan, 3.0]),
             "k": np.array([1, 2, 3])}
-    fields = common.fields_for(cols)
+    fields = _tools("features").fields_for(cols)
     opts = QgsVectorFileWriter.SaveVectorOptions()
     opts.driverName = "GPKG"
     w = QgsVectorFileWriter.create(str(p), fields, QgsWkbTypes.Point,
@@ -168,7 +168,7 @@ def test_destination_parsing_and_the_provider_fallback(tmp_path):
                                    QgsCoordinateTransformContext(), opts)
     del w
     xy = np.array([[1.0, 2.0], [3.0, 4.0], [np.nan, 0.0]])
-    common.write_through_provider(str(p), fields, cols, list(cols), xy, "point", None, 0, 100)
+    _tools("sinks").write_through_provider(str(p), fields, cols, list(cols), xy, "point", None, 0, 100)
     layer = QgsVectorLayer(str(p), "x", "ogr")
     got = layer_columns(layer)
     assert got["id"] == ["a", "b", "c"] and got["v"] == [1.5, None, 3.0] and got["k"] == [1, 2, 3]

@@ -116,7 +116,7 @@ def test_station_point_and_qgis_grid_factor(run_algorithm, tmp_path, plugin_pack
     layer = out["OUTPUT"]
     assert layer.crs().authid() == "EPSG:32635"
     from qgis.core import QgsCoordinateReferenceSystem
-    k = float(plugin_package.plugin.common.qgis_factors(
+    k = float(plugin_package.plugin.tools.crs.qgis_factors(
         QgsCoordinateReferenceSystem("EPSG:32635"), [E0], [N0], [H0])["combined"][0])
     assert abs(k - 1) > 1e-5
     assert_same(layer, reference(path, (E0, N0, H0), 90.0, 0.0, k), ["E_m", "N_m", "H_m"])

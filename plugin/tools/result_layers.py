@@ -4,6 +4,7 @@ survey file".  Attributes and coordinates come from ``core.gpkg.layer_tables``
 (numpy only), the one place that defines those layers; styles from
 ``core.styles``."""
 
+import numpy as np
 from qgis.core import (
     QgsProcessing,
     QgsProcessingException,
@@ -14,9 +15,14 @@ from qgis.core import (
 )
 from qgis.PyQt.QtXml import QDomDocument
 
-from ..core.outputs import gpkg as core_layers
-from ..core.outputs import styles as core_styles
-from .common import Canceled, StylePostProcessor, fields_for, write_layer
+from .crs import survey_grid_scale
+from .features import fields_for
+from .feedback import Canceled, progress_callback
+from .sinks import write_layer
+from .styles import StylePostProcessor
+from ...core.method.dispatch import reduce_survey
+from ...core.outputs import gpkg as core_layers
+from ...core.outputs import styles as core_styles
 
 EXAGGERATION = "EXAGGERATION"
 CONFIDENCE = "CONFIDENCE"
@@ -132,3 +138,23 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
     out = sinks.finish(write)
     out[EXAGGERATION_USED] = tables["exaggeration"]
     return out
+
+
+def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=None):
+    """Grid scale from QGIS, the core's reduction, the result layers."""
+    k, add_lineage = survey_grid_scale(survey, crs, context)
+    ks = np.atleast_1d(np.asarray(k, float))
+    feedback.pushInfo("grid scale factor per alignment: %s" % (
+        ", ".join("%.9f" % v for v in ks) if ks.size <= 10 else
+        "%.9f to %.9f (%d alignments)" % (ks.min(), ks.max(), ks.size)))
+    if feedback.isCanceled():
+        raise Canceled()
+    results = reduce_survey(survey, method=method, grid_scale=k,
+                            progress=progress_callback(feedback, 20, 50))
+    add_lineage(results)
+    for w in results.meta.get("warnings", []):
+        feedback.pushWarning("warning: " + w) if hasattr(feedback, "pushWarning") \
+            else feedback.reportError("warning: " + w)
+    feedback.pushInfo("%s: %d benchmarks, method %s, epochs %s -> %s" % (
+        survey.name, len(results), results.meta["method"], survey.epochs[0], survey.epochs[1]))
+    return write_result_layers(alg, parameters, context, feedback, results, crs, 50, 100)

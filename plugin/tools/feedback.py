@@ -1,0 +1,58 @@
+"""Progress, cancellation and messages: how an algorithm talks back to the user.
+
+* :class:`Canceled` and :func:`progress_callback`: the core's ``progress``
+  callables set the Processing progress and stop the work once the user cancels;
+* :func:`survey_exception`: the CLI's one-line message as a
+  ``QgsProcessingException``;
+* :func:`bulk_work`: the garbage collector paused during bulk column work.
+"""
+
+import functools
+import gc
+
+from qgis.core import QgsProcessingException
+
+__all__ = ["Canceled", "progress_callback", "survey_exception", "bulk_work", "CHUNK"]
+
+CHUNK = 5000      # features per cancellation check and progress step
+
+
+class Canceled(Exception):
+    """Raised inside a computation when the user cancels."""
+
+
+def progress_callback(feedback, lo, hi):
+    """callable(fraction) for the core: sets progress in [lo, hi] and raises
+    :class:`Canceled` once the user cancels."""
+
+    def tick(fraction):
+        if feedback is not None:
+            if feedback.isCanceled():
+                raise Canceled()
+            feedback.setProgress(lo + (hi - lo) * float(fraction))
+
+    return tick
+
+
+def survey_exception(error):
+    """The CLI's one-line message as a QgsProcessingException."""
+    return QgsProcessingException(str(error))
+
+
+def bulk_work(method):
+    """Decorator of a ``processAlgorithm``: Python's cyclic garbage collector
+    is paused while a survey's columns and cells are handled (they hold no
+    reference cycles; on 10^5 benchmarks the collector's passes over those
+    millions of objects cost about a tenth of the run), then restored."""
+
+    @functools.wraps(method)
+    def run(*args, **kwargs):
+        was_enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            if was_enabled:
+                gc.enable()
+
+    return run

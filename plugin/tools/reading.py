@@ -1,0 +1,267 @@
+"""Input layers to the core's tables: every layer enters as a ``RawTable``.
+
+Features are read through QGIS (any provider) or, for an OGR file read as it is,
+column-wise in bulk with GDAL's Arrow stream (the same cells and feature ids as
+the features would give).  Row numbers are the feature ids: for a CSV opened with
+the delimited-text provider, its line numbers, as in the CLI's messages.
+"""
+
+import os
+
+import numpy as np
+from qgis.core import (
+    QgsFeatureRequest,
+    QgsGeometry,
+    QgsProcessingException,
+    QgsVectorLayer,
+)
+from qgis.PyQt.QtCore import QVariant
+
+from .feedback import CHUNK, Canceled
+from ...core.input.errors import SurveyError
+from ...core.input.tables import RawTable, TextCodes, factorize
+
+__all__ = ["source_name", "clean_column", "table_from_source", "bulk_layer", "check_fields",
+           "field_floats"]
+
+
+def source_name(source, fallback):
+    try:
+        name = source.sourceName()
+    except Exception:  # noqa: BLE001
+        name = ""
+    return name or fallback
+
+
+def clean_column(col):
+    kinds = set(map(type, col))
+    if kinds <= {str, float, int, bool, type(None)}:
+        return col
+    out = []
+    for v in col:
+        if isinstance(v, QVariant):
+            out.append(None if v.isNull() else v.value())
+        elif v is None or isinstance(v, (str, float, int)):
+            out.append(v)
+        elif hasattr(v, "toString"):
+            out.append(v.toString(*(() if not hasattr(v, "toPyDate") else ("yyyy-MM-dd",))))
+        else:
+            out.append(str(v))
+    return out
+
+
+def table_from_source(source, name, feedback=None, with_xy=False, transform=None, layer=None):
+    """A core RawTable from a feature source; row numbers are the feature ids
+    (for a CSV opened with the delimited-text provider: its line numbers, as
+    in the CLI's messages).  With ``with_xy`` also returns the point
+    coordinates (transformed with ``transform``) as two arrays.
+
+    ``layer``: the source's QgsVectorLayer when :func:`bulk_layer` found it
+    readable column-wise (an OGR file read as is): its attributes are then
+    read in bulk with GDAL's Arrow stream, giving the same cells and feature
+    ids as the features would."""
+    fields = source.fields()
+    header = [f.name() for f in fields]
+    if layer is not None and not with_xy:
+        columns = _ogr_columns(layer, fields, feedback)
+        if columns is not None:
+            cols, fids = columns
+            pairs = [(h, c) for h, c in zip(header, cols) if h.lower() != "fid"]
+            if not pairs:
+                return RawTable.from_rows(name, [], [], fids)
+            return RawTable.from_columns(name, pairs, fids)
+    request = QgsFeatureRequest()
+    if not with_xy:
+        request.setFlags(QgsFeatureRequest.NoGeometry)
+    rows, fids, xs, ys = [], [], [], []
+    for i, feat in enumerate(source.getFeatures(request)):
+        if i % CHUNK == 0 and feedback is not None and feedback.isCanceled():
+            raise Canceled()
+        rows.append(feat.attributes())
+        fids.append(feat.id())
+        if with_xy:
+            g = feat.geometry()
+            if g is None or g.isEmpty():
+                xs.append(np.nan)
+                ys.append(np.nan)
+            else:
+                if transform is not None:
+                    g = QgsGeometry(g)
+                    g.transform(transform)
+                p = g.constGet()
+                p = p if hasattr(p, "x") else g.centroid().constGet()
+                xs.append(p.x())
+                ys.append(p.y())
+    # a GeoPackage's primary key "fid" is the row number, not a survey column
+    keep = [j for j, h in enumerate(header) if h.lower() != "fid"]
+    fids = np.asarray(fids, dtype=np.int64)
+    if keep:
+        cols = [clean_column(list(c)) for c in zip(*rows)] if rows else [[] for _ in header]
+        table = RawTable.from_columns(name, [(header[j], cols[j]) for j in keep], fids)
+    else:
+        table = RawTable.from_rows(name, [], [], fids)
+    if with_xy:
+        return table, np.asarray(xs, float), np.asarray(ys, float)
+    return table
+
+
+def bulk_layer(alg, parameters, key, context):
+    """The QgsVectorLayer behind a source parameter when its attributes can be
+    read column-wise from the file with GDAL (provider 'ogr', no subset, no
+    edits, no selection or feature limit), else None."""
+    try:
+        from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProviderRegistry
+        value = parameters.get(key)
+        if isinstance(value, QgsProcessingFeatureSourceDefinition):
+            if value.selectedFeaturesOnly or value.featureLimit not in (-1, None) \
+                    or getattr(value, "filterExpression", ""):
+                return None
+        layer = alg.parameterAsVectorLayer(parameters, key, context)
+        if not isinstance(layer, QgsVectorLayer) or not layer.isValid() \
+                or layer.providerType() != "ogr" or layer.isEditable() or layer.subsetString():
+            return None
+        if layer.dataProvider().encoding().lower().replace("-", "") != "utf8":
+            return None
+        parts = QgsProviderRegistry.instance().decodeUri("ogr", layer.source())
+        for k, v in parts.items():
+            if k not in ("path", "layerName", "layerId", "openOptions") and _given(v):
+                return None
+        if not os.path.isfile(parts.get("path") or ""):
+            return None
+        from osgeo import ogr  # noqa: F401 (GDAL's Python bindings, as QGIS ships them)
+        if not hasattr(ogr.Layer, "GetArrowStreamAsNumPy"):
+            return None
+        return layer
+    except Exception:  # noqa: BLE001 - no bulk path: the features are read
+        return None
+
+
+def _given(v):
+    if v is None or (isinstance(v, QVariant) and v.isNull()):
+        return False
+    return bool(v) if isinstance(v, (str, list, dict, tuple)) else True
+
+
+def _ogr_columns(layer, fields, feedback):
+    """The layer's attributes as columns read with GDAL's Arrow stream:
+    ([cells per field of ``fields``], fids): text columns as TextCodes, numbers
+    as masked arrays, holding what QGIS gives (str, int, float, None); None
+    when a field is of a type this path does not read exactly like QGIS
+    (dates, booleans, JSON, binary, float32, ...)."""
+    try:
+        from osgeo import gdal, ogr
+        from qgis.core import QgsProviderRegistry
+        parts = QgsProviderRegistry.instance().decodeUri("ogr", layer.source())
+        opts = parts.get("openOptions")
+        opts = [str(o) for o in opts] if isinstance(opts, (list, tuple)) else []
+        ds = gdal.OpenEx(parts["path"], gdal.OF_VECTOR | gdal.OF_READONLY, open_options=opts)
+        if ds is None:
+            return None
+        lname, lid = parts.get("layerName"), parts.get("layerId")
+        if _given(lname):
+            lyr = ds.GetLayerByName(str(lname))
+        elif _given(lid):
+            lyr = ds.GetLayer(int(lid))
+        elif ds.GetLayerCount() == 1:
+            lyr = ds.GetLayer(0)
+        else:
+            return None
+        if lyr is None:
+            return None
+        defn = lyr.GetLayerDefn()
+        fid_name = lyr.GetFIDColumn() or "OGC_FID"
+        ogr_names = [defn.GetFieldDefn(j).GetName() for j in range(defn.GetFieldCount())]
+        if fid_name in ogr_names:
+            return None
+        exact = {ogr.OFTString: QVariant.String, ogr.OFTInteger: QVariant.Int,
+                 ogr.OFTInteger64: QVariant.LongLong, ogr.OFTReal: QVariant.Double}
+        wanted = []   # (kind, arrow column) per QGIS field; kind None: the fid column
+        for f in fields:
+            fname = f.name()
+            if fname == fid_name and fname.lower() == "fid" and fname not in ogr_names:
+                wanted.append((None, fid_name))
+                continue
+            j = defn.GetFieldIndex(fname)
+            if j < 0 or ogr_names[j] != fname:
+                return None
+            fd = defn.GetFieldDefn(j)
+            if fd.GetType() not in exact or fd.GetSubType() != ogr.OFSTNone \
+                    or exact[fd.GetType()] != f.type():
+                return None
+            wanted.append((fd.GetType(), fname))
+        used = {c for _, c in wanted}
+        lyr.SetIgnoredFields([n for n in ogr_names if n not in used] + ["OGR_GEOMETRY", "OGR_STYLE"])
+        pieces, fids = [[] for _ in wanted], []
+        lyr.ResetReading()
+        stream = lyr.GetArrowStreamAsNumPy(options=["INCLUDE_FID=YES", "USE_MASKED_ARRAYS=YES",
+                                                    "MAX_FEATURES_IN_BATCH=65536"])
+        for batch in stream:
+            if feedback is not None and feedback.isCanceled():
+                raise Canceled()
+            fids.append(np.asarray(batch[fid_name], dtype=np.int64))
+            for k, (kind, col) in enumerate(wanted):
+                pieces[k].append(_cells(batch[col], kind == ogr.OFTString))
+        # release in order: the stream, then the layer, then the dataset
+        batch = stream = None
+        lyr = None
+        ds = None
+        fids = np.concatenate(fids) if fids else np.zeros(0, np.int64)
+        count = layer.featureCount()
+        if count >= 0 and count != len(fids):
+            return None
+        cols = [ps[0] if len(ps) == 1 else np.ma.concatenate(ps)
+                if isinstance(ps[0], np.ndarray) else TextCodes.concatenate(ps) for ps in pieces]
+        return cols, fids
+    except Canceled:
+        raise
+    except Exception:  # noqa: BLE001 - GDAL could not: the features are read
+        return None
+
+
+def _cells(a, text):
+    """Cells of one Arrow column: text as :class:`TextCodes` (each distinct
+    text decoded once as UTF-8; masked -> None), numbers as a masked array."""
+    mask = np.ma.getmaskarray(a)
+    data = np.ma.getdata(a)
+    if not text:
+        # numbers stay an array (masked: empty cells), see RawTable.from_columns
+        return np.ma.array(data, mask=mask, copy=False)
+    if data.dtype.kind == "S":
+        if 0 < data.dtype.itemsize <= 8:
+            # short texts: distinct 8-byte integers (NUL padded) sort faster than
+            # strings; read big-endian, their order is the texts' order (the labels,
+            # and the str objects made from them, stay in the order of sorted texts,
+            # which is near the rows' order for ids: later passes touch memory in order)
+            keys = data.astype("S8").view(">u8").astype(np.uint64)
+            keys, codes = np.unique(keys, return_inverse=True)
+            uniq = keys.astype(">u8").view("S8")
+        else:
+            uniq, codes = np.unique(data, return_inverse=True)
+        if uniq.size == 0 or uniq.view(np.uint8).max() < 128:
+            labels = uniq.astype(str).tolist()   # ASCII: one C cast
+        else:
+            labels = [v.decode("utf-8", "replace") for v in uniq.tolist()]
+    else:
+        labels, codes = factorize([v if isinstance(v, str) else bytes(v).decode(
+            "utf-8", "replace") for v in data.tolist()])
+    codes = np.asarray(codes, dtype=np.int64).ravel()
+    if mask.any():
+        codes = np.where(mask, len(labels), codes)
+        labels.append(None)
+    return TextCodes(codes, labels)
+
+
+def check_fields(source, names, layer_label):
+    """SurveyError-style message for a missing field of an input layer."""
+    present = [f.name() for f in source.fields()]
+    for n in names:
+        if n and n not in present:
+            raise QgsProcessingException(str(SurveyError(
+                f"missing column '{n}' (columns present: {', '.join(present) or 'none'})",
+                layer_label, 1, n)))
+
+
+def field_floats(source, names, feedback=None, transform=None, name="layer"):
+    """Numeric columns of ``source`` via the core's RawTable (same checks and
+    messages as the CSV reader), plus point coordinates: (table, E, N)."""
+    return table_from_source(source, name, feedback, with_xy=True, transform=transform)

@@ -1,0 +1,188 @@
+"""Output sinks of one run: created, written in bulk where the destination allows,
+and discarded (files removed) when the user cancels.
+
+A GeoPackage file destination is filled by ``core.outputs.gpkg_fill`` once QGIS
+has created the table (same table, CRS, fields and spatial index as its own sink
+writes); any other destination (memory layer, shapefile, ...) gets features.
+"""
+
+import gc
+import os
+import sqlite3
+import weakref
+
+from qgis.core import QgsProcessingException, QgsVectorLayer
+
+from .features import WkbGeometries, column_rows, write_features
+from .feedback import Canceled, progress_callback
+from ...core.outputs import gpkg_fill
+
+__all__ = ["Sinks", "destination_files", "gpkg_destination", "write_layer",
+           "write_through_provider"]
+
+
+def destination_files(value, context):
+    """File paths an output value names (to remove them again on cancel)."""
+    try:
+        from qgis.core import QgsProcessingOutputLayerDefinition
+        if isinstance(value, QgsProcessingOutputLayerDefinition):
+            value = value.sink.valueAsString(context.expressionContext())[0]
+    except Exception:  # noqa: BLE001 - no path known: nothing to clean
+        return []
+    if not isinstance(value, str) or not value or value.startswith(("memory:", "TEMPORARY")):
+        return []
+    path = value.split("|")[0]
+    if path.lower().startswith("ogr:"):
+        return []
+    return [path]
+
+
+class Sinks:
+    """The open sinks of one run; ``discard`` removes everything written."""
+
+    def __init__(self, context):
+        self.context = context
+        self.sinks = {}
+        self.dest = {}
+        self.new_files = []
+
+    def add(self, key, sink, dest, new_files):
+        self.sinks[key] = sink
+        self.dest[key] = dest
+        self.new_files.extend(new_files)
+
+    def __contains__(self, key):
+        return key in self.sinks
+
+    def get(self, key):
+        return self.sinks.get(key)
+
+    def release(self, key):
+        """Close one sink (its file is complete on disk afterwards)."""
+        sink = self.sinks.pop(key)
+        try:
+            sink.flushBuffer()
+        except Exception:  # noqa: BLE001
+            pass
+        alive = weakref.ref(sink)
+        del sink
+        if alive() is not None:   # held by a cycle: collect it, so GDAL closes the file
+            gc.collect()
+
+    def close(self):
+        for key in list(self.sinks):
+            sink = self.sinks.pop(key)
+            try:
+                sink.flushBuffer()
+            except Exception:  # noqa: BLE001
+                pass
+            del sink
+
+    def discard(self):
+        """Close every sink and remove what it wrote (new files, temporary layers)."""
+        self.sinks.clear()
+        store = self.context.temporaryLayerStore()
+        for dest in self.dest.values():
+            if store.mapLayer(dest) is not None:
+                store.removeMapLayer(dest)
+        gc.collect()
+        for path in set(self.new_files):
+            for p in (path, path + "-wal", path + "-shm", path + "-journal"):
+                if os.path.exists(p):
+                    try:
+                        os.remove(p)
+                    except OSError:
+                        pass
+        self.dest.clear()
+
+    def results(self):
+        return dict(self.dest)
+
+    def finish(self, write):
+        """Run ``write()``; on :class:`Canceled` discard everything written and
+        re-raise, else close the sinks and return the outputs dict."""
+        try:
+            write()
+        except Canceled:
+            self.discard()
+            raise
+        out = self.results()
+        self.close()
+        return out
+
+
+def gpkg_destination(dest):
+    """(path, layer name or None) when a sink's destination is a GeoPackage
+    file on disk, else None."""
+    if not isinstance(dest, str):
+        return None
+    parts = dest.split("|")
+    path = parts[0]
+    if not path.lower().endswith(".gpkg") or not os.path.isfile(path):
+        return None
+    layer = None
+    for p in parts[1:]:
+        k, _, v = p.partition("=")
+        if k.strip().lower() != "layername":
+            return None   # a subset string or another option: QGIS writes it
+        layer = v
+    return path, layer
+
+
+def write_layer(sinks, key, fields, columns, names, coords, kind, feedback, lo, hi):
+    """Write one output layer: core columns ``names`` and coordinates
+    ``coords`` ('point' [n, 2], 'line'/'polygon' [n, m, 2]).
+
+    A GeoPackage file destination is filled in bulk by
+    :func:`..core.gpkg_fill.fill_feature_table` once QGIS has created it (same
+    table, CRS, fields and spatial index as its own sink writes); any other
+    destination (memory layer, shapefile, ...) gets features through the sink.
+    Progress in [lo, hi]; raises :class:`Canceled`.
+    """
+    if key not in sinks:
+        return
+    target = gpkg_destination(sinks.dest[key])
+    if target is None:
+        write_features(sinks.get(key), fields, column_rows(columns, names),
+                       WkbGeometries(coords, kind), feedback, lo, hi)
+        return
+    sinks.release(key)
+    try:
+        table = gpkg_fill.feature_table(*target)
+        gpkg_fill.fill_feature_table(target[0], table, columns, names, coords, kind,
+                                     progress_callback(feedback, lo, hi))
+    except sqlite3.Error as e:   # e.g. a full disk: the transaction is rolled back
+        raise QgsProcessingException("could not write %s: %s" % (target[0], e)) from None
+    except gpkg_fill.GpkgFillError as e:
+        if feedback is not None:
+            feedback.pushDebugInfo("bulk GeoPackage insert not possible (%s): writing "
+                                   "feature by feature" % e)
+        write_through_provider(sinks.dest[key], fields, columns, names, coords, kind,
+                               feedback, lo, hi)
+
+
+def write_through_provider(dest, fields, columns, names, coords, kind, feedback, lo, hi):
+    """Add the features to the existing layer ``dest`` through its data
+    provider (the fallback of :func:`write_layer`)."""
+    layer = QgsVectorLayer(dest, "output", "ogr")
+    if not layer.isValid():
+        raise QgsProcessingException("could not open the output %s" % dest)
+    lf = layer.fields()
+    where = [lf.indexOf(f.name()) for f in fields]
+    if min(where, default=0) < 0:
+        raise QgsProcessingException("the output %s lacks the field %s" % (
+            dest, fields[where.index(-1)].name()))
+    rows = column_rows(columns, names)
+    width = lf.count()
+
+    def mapped(start, stop):
+        out = []
+        for r in rows(start, stop):
+            a = [None] * width
+            for j, v in zip(where, r):
+                a[j] = v
+            out.append(a)
+        return out
+
+    write_features(layer.dataProvider(), lf, mapped, WkbGeometries(coords, kind), feedback,
+                   lo, hi)
