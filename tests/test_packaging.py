@@ -26,7 +26,9 @@ REQUIRED_METADATA = (
     "author", "email", "tracker", "repository",
 )
 BOOLEAN_METADATA = ("experimental", "deprecated", "server")
-FORBIDDEN_DIRS = {"__MACOSX", ".git", "__pycache__", "tests", "test", "bench", "docs", "tools", ".venv"}
+FORBIDDEN_DIRS = {"__MACOSX", ".git", "__pycache__", "tests", "test", ".venv"}
+# the repository's own folders, which must not ship (plugin/tools/ is the plugin's helpers)
+FORBIDDEN_TOP_DIRS = {"bench", "docs", "tools", "tests"}
 QT_AND_QGIS = ("qgis", "PyQt4", "PyQt5", "PyQt6", "sip", "processing")
 
 
@@ -99,6 +101,7 @@ def test_zip_has_no_forbidden_entries(built_zip, names):
         parts = [part for part in name.split("/") if part]
         assert not any(part.startswith(".") for part in parts), name
         assert not FORBIDDEN_DIRS.intersection(parts), name
+        assert len(parts) < 2 or parts[1] not in FORBIDDEN_TOP_DIRS, name
         assert not parts[-1].startswith("test_"), name
 
 
