@@ -10,7 +10,7 @@ block by block to the file, so memory does not grow with the profiles.
 import base64
 import html
 
-__all__ = ["write_html", "html_text", "CSS"]
+__all__ = ["write_html", "html_text", "qt_html", "CSS"]
 
 CSS = """
 body{font-family:"DejaVu Sans",Arial,Helvetica,sans-serif;color:#222;margin:0 auto;
@@ -122,3 +122,46 @@ def html_text(report):
     """The whole page as a string (for small reports and for Qt's QTextDocument)."""
     return _head(report) + "".join(_block_html(b, None) for b in report.blocks) + \
         "</body></html>\n"
+
+
+def qt_html(report, page_width):
+    """The page in the HTML subset of Qt's QTextDocument (for the PDF inside QGIS):
+    table borders and marks as attributes, figures ``page_width`` wide at most."""
+    out = [f"<html><head><meta charset=\"utf-8\"><title>{_e(report.title)}</title></head>"
+           "<body>",
+           f"<h1>{_e(report.title)}</h1><p>{_e(report.subtitle)}</p>"]
+    for b in report.blocks:
+        out.append(_qt_block(b, page_width))
+    return "".join(out) + "</body></html>"
+
+
+def _qt_block(b, page_width):
+    kind = b[0]
+    if kind == "figure":
+        _, path, caption, width = b
+        with open(path, "rb") as fh:
+            data = base64.b64encode(fh.read()).decode("ascii")
+        return (f'<p><img width="{int(page_width * width * 0.85)}" src="data:image/png;base64,{data}">'
+                f'<br><span style="font-size:7pt;color:#444444">{_e(caption)}</span></p>')
+    if kind == "break":
+        return '<p style="page-break-before:always"></p>'
+    if kind == "table":
+        t = b[1]
+        num = t.numeric or [False] * len(t.header)
+        head = "".join(f'<th bgcolor="#eef2f7">{_e(h)}</th>' for h in t.header)
+        rows = []
+        for i, row in enumerate(t.rows):
+            bg = ' bgcolor="#fde2dc"' if t.marked and t.marked[i] else ""
+            wt = "<b>{}</b>" if t.marked and t.marked[i] else "{}"
+            rows.append(f"<tr{bg}>" + "".join(
+                f'<td align="{"right" if n else "left"}">{wt.format(_e(v))}</td>'
+                for v, n in zip(row, num)) + "</tr>")
+        note = f'<p style="font-size:7pt">{_e(t.note)}</p>' if t.note else ""
+        return (f"<p><b>{_e(t.caption)}</b></p><table width=\"100%\" border=\"1\" "
+                f"cellspacing=\"0\" cellpadding=\"2\"><thead><tr>{head}</tr></thead>"
+                f"{''.join(rows)}</table>{note}")
+    if kind == "kv":
+        rows = "".join(f'<tr><th align="left" bgcolor="#f5f5f5">{_e(k)}</th><td>{_e(v)}</td>'
+                       "</tr>" for k, v in b[1])
+        return f'<table width="100%" border="1" cellspacing="0" cellpadding="2">{rows}</table>'
+    return _block_html(b, None)
