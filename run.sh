@@ -12,6 +12,7 @@
 # changed (stamp file .venv/.profileshift-installed).  The QGIS suite needs
 # Debian's QGIS 3.22 (python3-qgis, and qgis for qgis_process), installed
 # with apt-get only when missing; nothing is pip-installed into /usr/bin/python3.
+# The report tests need Debian's chromium and poppler-utils (apt-get, when missing).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -25,6 +26,9 @@ SYSTEM_PYTHON=/usr/bin/python3
 # Debian packages the plugin suite needs: QGIS's Python bindings, qgis_process
 # (in the "qgis" package), and pytest/numpy for Debian's python3.
 QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy)
+# Debian packages the report tests need: headless Chromium opens report.html,
+# poppler-utils (pdftoppm, pdftotext) turns report.pdf into page images and text.
+REPORT_APT_PACKAGES=(chromium poppler-utils)
 
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 export PIP_NO_INPUT=1
@@ -116,6 +120,7 @@ summary_of() {
 cmd_test() {
     ensure_venv
     ensure_qgis
+    apt_install "${REPORT_APT_PACKAGES[@]}"
     local logs core_rc plugin_rc
     logs="$(mktemp -d)"
     trap 'rm -rf "$logs"' RETURN

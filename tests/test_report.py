@@ -146,8 +146,8 @@ def test_many_series_report_has_the_history_and_velocities(tmp_path):
     assert len(pages) >= 4 and all(_ink(p) > 0.01 for p in pages)
 
 
-EXTERNAL = re.compile(r"""(?:src|href)\s*=\s*["'](?!data:|#)([^"']+)|url\(\s*["']?(?!data:)([^)"']+)""",
-                      re.I)
+EXTERNAL = re.compile(r"""(?:src|href)\s*=\s*["'](?!data:|#)([^"']+)"""
+                      r"""|url\(\s*["']?(?!data:)([^)"']+)""", re.I)
 
 
 def test_html_refers_to_nothing_outside(demo_report):
@@ -273,3 +273,19 @@ def test_lineage_lists_the_inputs_with_their_sha256(demo_report):
                  "parallaxes.csv"):
         assert got[name] == hashlib.sha256((demo / name).read_bytes()).hexdigest()
     assert math.isfinite(len(got))
+
+
+def test_report_progress_goes_through_its_stages(tmp_path):
+    import io
+    from profileshift.commands.run import load_and_reduce
+    from profileshift.outputs.progress import ProgressBar
+    from profileshift.outputs.report import ReportRequest, write_report
+    survey, res = load_and_reduce(demo_survey_path())
+    buf = io.StringIO()
+    bar = ProgressBar(True, stream=buf, delay=0.0)
+    write_report(res, survey, str(tmp_path), ReportRequest(formats=["html", "pdf"]), [],
+                 "profileshift report", progress=bar)
+    text = buf.getvalue()
+    stages = [m.group(1) for m in re.finditer(r"\r(\w+)\s+\[", text)]
+    assert list(dict.fromkeys(stages)) == ["drawing", "html", "pdf"]
+    assert "100%" in text

@@ -602,6 +602,8 @@ def _section_axes(fig):
 def _clear_section(fig, axes):
     """Remove the previous profile's artists, keep the panels (faster than new axes)."""
     for ax in axes:
+        for cont in list(ax.containers):          # errorbar containers hold their lines
+            cont.remove()
         for a in list(ax.lines) + list(ax.collections) + list(ax.texts) + list(ax.patches) \
                 + list(ax.images) + ([ax.get_legend()] if ax.get_legend() else []):
             a.remove()

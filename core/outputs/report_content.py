@@ -126,8 +126,7 @@ def _title_block(rep, results, epochs, terrain, software):
     cs = meta.get("crs_site") or {}
     rows = [("site", meta.get("survey", "")),
             ("epochs", _epochs_text(meta, epochs)),
-            ("method", f"{meta.get('method')} ("
-                       f"{'Burak (1978), corrected' if meta.get('method') == 'paper' else METHOD_TEXT.get(meta.get('method'), '')})"),
+            ("method", f"{meta.get('method')} ({METHOD_TEXT.get(meta.get('method'), '')})"),
             ("CRS", f"{meta.get('crs', '')}" + (f" ({cs['crs_name']})" if cs.get("crs_name")
                                                 else "")),
             ("software", software)]
@@ -137,6 +136,7 @@ def _title_block(rep, results, epochs, terrain, software):
 
 
 METHOD_TEXT = {"rigorous": "exact ray of the current camera, orientation from the controls",
+               "paper": "Burak's (1978) linearised formulas, corrected",
                "adjusted": "least squares with the errors of the initial data"}
 
 

@@ -141,7 +141,8 @@ def _qt_block(b, page_width):
         _, path, caption, width = b
         with open(path, "rb") as fh:
             data = base64.b64encode(fh.read()).decode("ascii")
-        return (f'<p><img width="{int(page_width * width * 0.85)}" src="data:image/png;base64,{data}">'
+        return (f'<p><img width="{int(page_width * width * 0.85)}" '
+                f'src="data:image/png;base64,{data}">'
                 f'<br><span style="font-size:7pt;color:#444444">{_e(caption)}</span></p>')
     if kind == "break":
         return '<p style="page-break-before:always"></p>'
