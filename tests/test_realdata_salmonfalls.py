@@ -128,3 +128,13 @@ def test_layers_in_the_utm_zone(salmonfalls):
         assert float(v.loc[sid].dE_mm) == pytest.approx(e["dE"], abs=1e-9)
     assert (out / "map.png").stat().st_size > 10000
     assert all(p.stat().st_size > 10000 for p in out.glob("profile_*.png"))
+
+
+def test_report_of_the_geodetic_only_survey(salmonfalls, tmp_path):
+    from profileshift.commands.main import main
+    d, out, expect, crs, _ = salmonfalls
+    assert main(["report", str(d / "survey.toml"), "-o", str(tmp_path), "-q"]) == 0
+    text = (tmp_path / "report.html").read_text(encoding="utf-8")
+    for sid in expect:
+        assert f"<td>{sid}</td>" in text
+    assert (tmp_path / "report.pdf").stat().st_size > 10000

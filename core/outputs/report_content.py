@@ -157,8 +157,9 @@ def _summary(rep, results):
     moving = np.asarray(c["moving"], bool) if "moving" in c else np.zeros(len(role), bool)
     dh = np.asarray(c["d_horizontal_mm"], float)
     n = len(role)
-    rows = [("benchmarks", f"{n} in {len(meta.get('profiles', []))} profiles, "
-                           f"{len(meta.get('alignments', []))} alignments"),
+    npf, nal = len(meta.get("profiles", [])), len(meta.get("alignments", []))
+    rows = [("benchmarks", f"{n} in {npf} profile{'s' * (npf != 1)}, "
+                           f"{nal} alignment{'s' * (nal != 1)}"),
             ("moving significantly", _moving_text(c, moving, meta))]
     if np.isfinite(dh).any():
         i = int(np.nanargmax(dh))
@@ -329,7 +330,10 @@ def _rejected_table(rep, results, survey):
 def _controls_table(rep, results, survey):
     """Controls: geodetic shift, photogrammetric shift (mean over the plates used)."""
     pl = results.plates
-    if survey is None or "dX" not in pl:
+    if survey is None:
+        return
+    if "dX" not in pl:
+        _adjusted_controls_table(rep, results)
         return
     from ..input.model import ROLE_CONTROL
     c = results.columns
@@ -358,6 +362,36 @@ def _controls_table(rep, results, survey):
             rows=rows, numeric=[False, False] + [True] * 7, kind="controls",
             note="with one control per alignment the plates' orientation is fitted to it, "
                  "so its residual is zero by construction"))
+
+
+def _adjusted_controls_table(rep, results):
+    """Controls of the adjusted method: geodetic and adjusted shift, w-tests."""
+    c = results.columns
+    idx = {b: i for i, b in enumerate(np.asarray(c["id"]).astype(str))}
+    rows = []
+    for a in results.meta.get("alignments", []):
+        ad = a.get("adjustment")
+        if not isinstance(ad, dict):
+            continue
+        for bid, shift in zip(ad.get("controls_used", []), ad.get("control_shifts_mm", [])):
+            i = idx.get(bid)
+            geo = [float(c[k][i]) if i is not None else float("nan")
+                   for k in ("dX_mm", "d_along_mm", "dZ_mm")]
+            w = (ad.get("w_test") or {}).get(bid, {})
+            rows.append([bid, a["id"]] + [fmt(v, 2) for v in geo]
+                        + [fmt(v, 2) for v in shift]
+                        + [fmt(s - g, 2) for s, g in zip(shift, geo)]
+                        + [fmt(w.get("across"), 2), fmt(w.get("up"), 2)])
+    if rows:
+        rep.add("table", Table(
+            caption="Controls: geodetic shift, adjusted shift and their difference in the "
+                    "alignment frame (across, along, up), and the w-tests of the geodetic "
+                    "shift",
+            header=["control", "alignment", "geodetic dX (mm)", "geodetic along (mm)",
+                    "geodetic dZ (mm)", "adjusted dX (mm)", "adjusted along (mm)",
+                    "adjusted dZ (mm)", "residual dX (mm)", "residual along (mm)",
+                    "residual dZ (mm)", "w across", "w up"],
+            rows=rows, numeric=[False, False] + [True] * 11, kind="controls"))
 
 
 def _adjustment_table(rep, results):
