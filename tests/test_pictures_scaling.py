@@ -4,8 +4,9 @@
   for the section pictures.
 * ``--all-profiles`` writes the map and the 1000 section pictures, each at its
   fixed pixel size, within the memory stated in docs/report.md and the README:
-  a peak resident set below 700 MB. The pictures add less than 200 MB to the same
-  run without them, whatever the number of profiles: one figure is reused.
+  a peak resident set below 450 MB (measured: 323 MB). The pictures add less than
+  120 MB to the same run without them (measured: 41 MB), whatever the number of
+  profiles: one figure is reused.
 
 Each run is a child process; its peak memory comes from its rusage.  (The run
 with every picture takes some minutes: about 0.3 s a picture here.)
@@ -23,8 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from big_survey import write_big_survey  # noqa: E402
 
 N_PROFILES = 1000
-PEAK_MB = 700
-PICTURES_MB = 200
+PEAK_MB = 450
+PICTURES_MB = 120
 
 
 def run_measured(args):
