@@ -322,6 +322,9 @@ class Truth:
     plates : dict alignment id -> dict
         ``orientation_rad`` (2, n, 3) and ``comparator_offset_mm`` (n, 2) used.
     grid_scale : float
+    image_xz : dict (alignment id, plate number, benchmark id) -> (x_ref, z_ref, x_cur, z_cur)
+        Raw image coordinates (mm, origin at the principal point, no comparator
+        offset) of every pointed point on the reference and current plates.
     """
 
     benchmarks: Dict[str, dict]
@@ -329,6 +332,8 @@ class Truth:
     points: Dict[Tuple[str, str], dict]
     plates: Dict[str, dict]
     grid_scale: float = 1.0
+    image_xz: Dict[Tuple[str, int, str], Tuple[float, float, float, float]] = field(
+        default_factory=dict)
 
     def rows(self) -> List[dict]:
         """One dict per benchmark, keys :data:`TRUTH_COLUMNS`."""
@@ -558,6 +563,7 @@ def simulate(
     plates: Dict[str, dict] = {}
     par_rows: List[List[str]] = []
     bench_frame: Dict[str, Tuple[str, dict]] = {}
+    image_xz: Dict[Tuple[str, int, str], Tuple[float, float, float, float]] = {}
 
     # ---- draws per alignment (orientation, offsets) ----------------------
     for a in site.alignments:
@@ -627,6 +633,7 @@ def simulate(
             for bid in pointed:
                 x0, z0 = project(pos0[bid], c0, r0, f0)
                 x1, z1 = project(pos1[bid], c1, r1, f1)
+                image_xz[(a.id, kp + 1, bid)] = (x0, z0, x1, z1)
                 px = (x1 + off[kp, 0]) - x0
                 pz = (z1 + off[kp, 1]) - z0
                 for pas in ("F", "B"):
@@ -698,7 +705,7 @@ def simulate(
     (out / survey_name).write_text(
         _survey_toml(site, method=method, pass_tolerance_mm=pass_tolerance_mm), encoding="utf-8")
 
-    return Truth(bench_truth, frames, points, plates, k)
+    return Truth(bench_truth, frames, points, plates, k, image_xz)
 
 
 def _survey_toml(site: Site, *, method: str, pass_tolerance_mm: float) -> str:

@@ -4,6 +4,7 @@ Every import counts, at module level or inside a function (a lazy import is
 still a dependency).  The core's layers (docs/architecture.md)::
 
     commands -> outputs -> method -> input, statistics
+    commands -> measurement -> method
 
 ``data`` holds the example surveys and styles and imports nothing; the
 package's ``__init__`` re-exports the public API lazily and ``__main__`` runs
@@ -24,8 +25,9 @@ ALLOWED = {
     "statistics": set(),
     "data": set(),
     "method": {"input", "statistics"},
+    "measurement": {"method", "input", "statistics"},
     "outputs": {"method", "input", "statistics", "data"},
-    "commands": {"outputs", "method", "input", "statistics", "data"},
+    "commands": {"outputs", "measurement", "method", "input", "statistics", "data"},
 }
 
 

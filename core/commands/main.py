@@ -9,7 +9,7 @@ need them, so ``profileshift --help`` starts fast.
 import argparse
 import sys
 
-from . import epochs, run, stereo
+from . import epochs, measure, run, stereo
 from ..input.errors import SurveyError
 
 __all__ = ["main"]
@@ -26,6 +26,7 @@ def _parser():
     run.add_commands(sub)
     stereo.add_command(sub)
     epochs.add_command(sub)
+    measure.add_command(sub)
     return p
 
 

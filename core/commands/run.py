@@ -7,6 +7,7 @@ its one line and exits 2, and nothing is written then.
 
 import os
 
+from .measure import add_measure_arguments, measure_loaded
 from .options import add_common_arguments, add_output_arguments, output_request, progress_bar
 
 __all__ = ["add_commands", "load_and_reduce", "run_survey"]
@@ -19,6 +20,7 @@ def add_commands(sub):
     r.add_argument("survey", metavar="SURVEY.toml")
     add_common_arguments(r)
     add_output_arguments(r)
+    add_measure_arguments(r)
     r.set_defaults(handler=lambda args: run_survey(args, args.survey))
     d = sub.add_parser("demo", help="run the bundled example survey",
                        description="Reduce the example survey shipped with profileshift.")
@@ -35,14 +37,21 @@ def _say(args, *msg):
         print(*msg)
 
 
-def load_and_reduce(path, method=None, progress=None, check_crs=True):
-    """Read, check and reduce a survey file: (survey, results)."""
+def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None):
+    """Read, check and reduce a survey file: (survey, results).  A survey naming
+    images is measured first (the options in ``args``, see commands/measure.py)."""
     from ..input.crs import add_survey_crs_lineage, survey_grid_scale
     from ..input.survey import read_survey
     from ..method.dispatch import reduce_survey
     survey = read_survey(path)
     grid_scale = survey_grid_scale(survey) if check_crs else 1.0
+    if survey.options.get("images") is not None:
+        survey, _ = measure_loaded(survey, args, [os.path.abspath(path)] + list(
+            survey.options.get("table_paths", {}).values()))
     res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress)
+    if "measurement" in survey.options:
+        from ..measurement.measure import add_quality_columns
+        add_quality_columns(res, survey.options["measurement"])
     if check_crs:
         add_survey_crs_lineage(survey, res)
     return survey, res
@@ -53,8 +62,10 @@ def run_survey(args, path):
     from ..outputs.writing import write_outputs
     request = output_request(args)
     bar = progress_bar(args)
-    survey, res = load_and_reduce(path, args.method, bar)
+    survey, res = load_and_reduce(path, args.method, bar, args=args)
     inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
+    if "measurement" in survey.options:     # the measured record beside the results
+        request.extra["parallaxes.csv"] = survey.options["measurement"].csv_text()
     written = write_outputs(res, survey, args.output, request, inputs, bar)
     for w in res.meta["warnings"]:
         _say(args, f"warning: {w}")

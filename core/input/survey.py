@@ -56,7 +56,13 @@ def read_survey(path):
                          "and parallaxes", None, label="tables")
     tables, table_paths = {}, {}
     photogrammetric = bool(data.get("alignment"))
+    images = None
     for key in ("benchmarks", "geodetic", "taping", "parallaxes"):
+        if key == "parallaxes" and key not in tables_d and "images" in tables_d:
+            from .images import read_image_tables   # the plates as images: measured later
+            images = read_image_tables(meta, data, base, tables_d, tables)
+            table_paths.update(images.paths)
+            continue
         if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
             continue   # a geodetic-only survey needs no taping or parallaxes
         rel = get_value(meta, tables_d, key, str, "tables")
@@ -68,6 +74,8 @@ def read_survey(path):
     survey = build_survey(data, tables, source=path, meta=meta)
     survey.table_names = {k: t.name for k, t in tables.items()}
     survey.options["table_paths"] = table_paths
+    if images is not None:
+        survey.options["images"] = images
     return survey
 
 

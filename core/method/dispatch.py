@@ -49,6 +49,10 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None, alpha=0.05
     SurveyError
         An unknown method, or input that only the reduction can judge.
     """
+    if survey.options.get("images") is not None:
+        raise SurveyError("the survey's plates are images that are not measured yet: measure "
+                          "them first ('profileshift measure', or 'profileshift run', which "
+                          "measures, then reduces)", survey.table_names.get("parallaxes"))
     method = method or survey.method
     if method not in METHODS:
         raise SurveyError(f"method must be one of {', '.join(METHODS)}, got {method!r}")

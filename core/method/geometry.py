@@ -12,7 +12,7 @@ from . import frames
 from ..input.errors import SurveyError
 from ..input.model import ROLE_BENCHMARK, ROLE_TARGET
 
-__all__ = ["Geometry", "geometry", "geodetic_in_frame", "target_points"]
+__all__ = ["Geometry", "geometry", "geodetic_in_frame", "target_points", "current_camera"]
 
 
 class Geometry:
@@ -100,3 +100,13 @@ def target_points(survey):
     return np.flatnonzero(survey.ap_role == ROLE_TARGET)
 
 
+
+
+def current_camera(geo):
+    """The current camera of each alignment (mm, alignment frame): projection centre
+    ``C1``, target ``O1`` and the azimuth ``alpha`` of C1 -> O1 from ``along``."""
+    C1 = geo.S.copy()
+    C1[:, 2] += geo.dh
+    O1 = geo.O0 + geo.O
+    alpha = np.arctan2(O1[:, 0] - C1[:, 0], O1[:, 1] - C1[:, 1])      # [A]
+    return dict(C1=C1, O1=O1, alpha=alpha)

@@ -20,7 +20,7 @@ import numpy as np
 
 from .accuracy import apriori
 from .camera import OBS_SIGMA_MM, PRIOR_SIGMA_RAD, image_basis, project, rotation
-from .geometry import geometry, target_points
+from .geometry import current_camera as _current_camera, geometry, target_points
 from .passes import pass_means, plate_mean, pooled_pass_precision, student_factor, usable_plates
 from .results import Results
 from ..input.errors import SurveyError
@@ -108,16 +108,6 @@ def _reference_image(survey, geo, pm, tg):
     x0[tg] = 0.0
     z0[tg] = 0.0
     return dict(dx=dx, dz=dz, x0=x0, z0=z0, zO_raw0=zO_raw0)
-
-
-def _current_camera(geo):
-    """The current camera of each alignment (mm, alignment frame): projection centre
-    ``C1``, target ``O1`` and the azimuth ``alpha`` of C1 -> O1 from ``along``."""
-    C1 = geo.S.copy()
-    C1[:, 2] += geo.dh
-    O1 = geo.O0 + geo.O
-    alpha = np.arctan2(O1[:, 0] - C1[:, 0], O1[:, 1] - C1[:, 1])      # [A]
-    return dict(C1=C1, O1=O1, alpha=alpha)
 
 
 def _orient_plates(survey, geo, method, pm, plate_exists, plate_ok, img, cam, ctl, tg,

@@ -39,6 +39,7 @@ class OutputRequest:
     scale: float = None
     pictures: bool = True
     overwrite: bool = False
+    extra: dict = field(default_factory=dict)   # further files {name: text}, e.g. a record
 
 
 def output_names(formats, layers, pictures):
@@ -117,7 +118,7 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     formats, layers, scale = request.formats, request.layers, request.scale
     pictures = request.pictures
     bar = progress or ProgressBar(False)
-    names = output_names(formats, layers, pictures)
+    names = output_names(formats, layers, pictures) + list(request.extra)
     prepare_outdir(outdir, names, request.overwrite, inputs)
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
@@ -153,6 +154,9 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
                 batch.write("profile.png", lambda p: P.profile_picture(results, p))
                 tick()
                 written += list(PICTURES)
+            for name, text in request.extra.items():
+                batch.write(name, text)
+                written.append(name)
     bar.close()
     return [os.path.join(outdir, n) for n in written]
 

@@ -1,0 +1,130 @@
+"""``profileshift measure``: the plates' images to a stereocomparator record.
+
+``profileshift measure SURVEY.toml -o parallaxes.csv`` measures every point of a
+survey that names ``images`` (docs/measure.md) and writes the record in the
+format-1 form with its quality columns; ``--chips DIR`` writes a PNG per point
+and plate for checking.  ``profileshift run`` on such a survey measures first
+(:func:`measure_loaded`), then reduces.  Bad input is one line and exit 2; the
+record is written whole or not at all.
+"""
+
+import os
+
+from ..input.errors import SurveyError
+
+__all__ = ["add_command", "add_measure_arguments", "measure_options", "measure_loaded"]
+
+
+def add_measure_arguments(sp):
+    """The measurement's options (on ``measure`` and ``run``)."""
+    g = sp.add_argument_group("measuring images (a survey naming images.csv)")
+    g.add_argument("--search-mm", type=float, default=1.5, metavar="MM",
+                   help="search radius on the image plane, mm (default 1.5): around the "
+                        "target's predicted image, and around each point's position "
+                        "predicted from the target's (its motion)")
+    g.add_argument("--min-correlation", type=float, default=0.7, metavar="R",
+                   help="correlation of the two epochs' signals below which a match is "
+                        "refused (default 0.7)")
+    g.add_argument("--min-significance", type=float, default=6.0, metavar="S",
+                   help="detection threshold, the signal's response over its noise "
+                        "(default 6)")
+    g.add_argument("--keep-going", action="store_true",
+                   help="reject a pointing whose signal is not found or matches poorly, "
+                        "instead of stopping")
+    g.add_argument("--fiducial-transform", choices=("affine", "projective"), default="affine",
+                   help="transformation of a scan to plate coordinates by its fiducial "
+                        "marks (default affine)")
+    g.add_argument("--fiducial-tolerance-mm", type=float, default=0.025, metavar="MM",
+                   help="largest residual of a fiducial mark (default 0.025 mm)")
+    g.add_argument("--chips", metavar="DIR",
+                   help="write a PNG per point and plate, both epochs side by side, the "
+                        "measured centres marked")
+
+
+def add_command(sub):
+    """Register ``measure``."""
+    m = sub.add_parser("measure", help="measure pseudo-parallaxes from the plates' images",
+                       description="Measure the pseudo-parallaxes of every point from the "
+                                   "images named by the survey's images table and write "
+                                   "them as a stereocomparator record (parallaxes.csv).")
+    m.add_argument("survey", metavar="SURVEY.toml")
+    m.add_argument("-o", "--output", required=True, metavar="PARALLAXES.csv",
+                   help="the record to write")
+    m.add_argument("--overwrite", action="store_true", help="replace an existing record")
+    m.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    add_measure_arguments(m)
+    m.set_defaults(handler=run_measure)
+
+
+def measure_options(args):
+    """:class:`..measurement.measure.MeasureOptions` of the parsed arguments."""
+    from ..measurement.measure import MeasureOptions
+    if not hasattr(args, "search_mm"):
+        return MeasureOptions()
+    o = MeasureOptions(search_mm=args.search_mm, min_correlation=args.min_correlation,
+                       min_significance=args.min_significance, keep_going=args.keep_going,
+                       fiducial_transform=args.fiducial_transform,
+                       fiducial_tolerance_mm=args.fiducial_tolerance_mm)
+    for name, v in (("--search-mm", o.search_mm), ("--min-significance", o.min_significance),
+                    ("--fiducial-tolerance-mm", o.fiducial_tolerance_mm)):
+        if not v > 0:
+            raise SurveyError(f"{name}: expected a number > 0, got {v}")
+    if not -1.0 <= o.min_correlation <= 1.0:
+        raise SurveyError(f"--min-correlation: expected -1 to 1, got {o.min_correlation}")
+    return o
+
+
+def measure_loaded(survey, args, inputs=(), progress=None):
+    """Measure a survey read from a file naming images: (measured survey, Measurement).
+
+    Writes the chips when ``args.chips`` is set (those measured before an error
+    too, so that the failing one can be looked at).
+    """
+    from ..measurement.measure import measure_survey
+    opts = measure_options(args)
+    chips_dir = getattr(args, "chips", None)
+    if not chips_dir:
+        return measure_survey(survey, opts, progress=progress)
+    from ..measurement.chips import chip_name, chip_png
+    from ..outputs.atomic import AtomicBatch, prepare_outdir
+    prepare_outdir(chips_dir, [], True, inputs)
+    if os.listdir(chips_dir) and not getattr(args, "overwrite", False):
+        raise SurveyError("the chips folder is not empty; pass --overwrite to replace its "
+                          "chips", chips_dir)
+    with AtomicBatch(chips_dir) as batch:
+        def chip(aid, plate, point, imgs, where, status):
+            batch.write(chip_name(aid, plate, point),
+                        chip_png(aid, plate, point, imgs, where, status))
+        try:
+            return measure_survey(survey, opts, chips=chip, progress=progress)
+        except SurveyError:
+            batch.commit()     # the chips so far, the failing one last
+            raise
+
+
+def run_measure(args):
+    """``profileshift measure``: write the record (and the chips)."""
+    from ..input.survey import read_survey
+    from ..outputs.atomic import check_not_input, write_atomic
+    survey = read_survey(args.survey)
+    if survey.options.get("images") is None:
+        raise SurveyError("the survey names no images table in [tables] (images = "
+                          "\"images.csv\"): nothing to measure", args.survey)
+    out = args.output
+    inputs = [os.path.abspath(args.survey)] + list(survey.options["table_paths"].values())
+    check_not_input(out, inputs)
+    if os.path.isdir(out):
+        raise SurveyError("expected a file name for the record, got a folder", out)
+    if os.path.exists(out) and not args.overwrite:
+        raise SurveyError("the record exists already; pass --overwrite to replace it", out)
+    measured, m = measure_loaded(survey, args, inputs)
+    write_atomic(out, m.csv_text())
+    if not args.quiet:
+        for r in m.lineage()["rejected"]:
+            print(f"rejected: {r}")
+        n = len(m.columns["id"])
+        print(f"{survey.name}: {n // 2} pointings measured in {len(m.images)} images "
+              f"({m.megapixels:.1f} Mpixel), {len(m.rejected)} rejected; pass tolerance "
+              f"{m.pass_tolerance_mm * 1000:.1f} um")
+        print(f"wrote {out}")
+    return 0

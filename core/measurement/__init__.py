@@ -1,0 +1,18 @@
+"""Pseudo-parallaxes measured from images: the digital stereocomparator.
+
+* :mod:`.rasters`: an image file as a grey float array (Pillow, imported
+  lazily), its SHA-256;
+* :mod:`.plate_frame`: scan pixels to plate millimetres, from the pixel size
+  and principal point or from fiducial marks (affine or projective, with
+  residuals);
+* :mod:`.predict`: where every point should show on the reference and the
+  current plate, from the survey geometry;
+* :mod:`.signals`: finding a signal near its predicted position and its
+  sub-pixel centre (two independent fits, the forward and backward passes),
+  and the correlation of the two epochs (scipy.ndimage, imported lazily);
+* :mod:`.measure`: the pass logic over every alignment, plate and point, the
+  measured record, its quality columns;
+* :mod:`.chips`: small PNGs of both epochs side by side for checking.
+
+Sits between method and outputs.  May import: method, input, statistics.
+"""

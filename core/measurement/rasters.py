@@ -1,0 +1,63 @@
+"""Image files as grey arrays (Pillow, imported lazily) and their SHA-256.
+
+PNG, TIFF, JPEG and PGM; 8 or 16 bit; grey or RGB (RGB becomes its
+luminance, ITU-R 601).  Pillow reads 16-bit grey images at full depth; 16-bit
+RGB comes through Pillow as 8 bits per channel.
+"""
+
+import hashlib
+
+import numpy as np
+
+from ..input.errors import SurveyError
+
+__all__ = ["load_grey", "sha256", "need_pillow"]
+
+
+def need_pillow():
+    """Import Pillow or raise SurveyError saying how to install it."""
+    try:
+        from PIL import Image
+    except ImportError:
+        raise SurveyError("measuring images needs Pillow and SciPy: pip install pillow scipy"
+                          ) from None
+    return Image
+
+
+def load_grey(image, table_name):
+    """The image of an :class:`~..input.images.ImageRow` as a float64 array [rows, cols].
+
+    SurveyError naming ``table_name``, the image's row and ``file`` when it
+    cannot be read.
+    """
+    Image = need_pillow()
+    try:
+        with Image.open(image.path) as im:
+            im.load()
+            mode = im.mode
+            if mode in ("I;16", "I;16B", "I;16L", "I", "F"):
+                a = np.asarray(im, dtype=np.float64)
+            elif mode in ("L", "P", "1", "LA", "PA"):
+                a = np.asarray(im.convert("L"), dtype=np.float64)
+            else:
+                a = np.asarray(im.convert("RGB"), dtype=np.float64)
+                a = a @ np.array([0.299, 0.587, 0.114])
+    except FileNotFoundError:
+        raise SurveyError(f"image file '{image.file}' not found", table_name, image.row,
+                          "file") from None
+    except (OSError, ValueError, SyntaxError) as e:
+        raise SurveyError(f"cannot read image '{image.file}' ({e})", table_name, image.row,
+                          "file") from None
+    if a.ndim != 2 or min(a.shape) < 8:
+        raise SurveyError(f"image '{image.file}' is not a 2-D image of at least 8x8 pixels "
+                          f"(shape {a.shape})", table_name, image.row, "file")
+    return a
+
+
+def sha256(path):
+    """Hex SHA-256 of a file."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

@@ -1,0 +1,80 @@
+"""A survey of rendered plates: the forward model's exact projections drawn as target
+disks (tests/render.py), with the images table, for the image-measurement tests.
+
+Imports nothing from the package.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+import forward
+from render import render, save
+
+PIXEL_MM = 0.05
+X0_PX, Z0_PX = 520.0, 60.0
+SHAPE = (300, 920)                  # rows, cols
+TARGET_RADIUS_M = 0.1
+
+
+def site(orientation_sigma_rad=1e-3, n_plates=4):
+    """One alignment: station S, target O at 150 m, controls B1, benchmarks B2..B4."""
+    return forward.straight_site(
+        target_distance_m=150.0, benchmark_distances_m=(25.0, 45.0, 70.0, 100.0),
+        offsets_m=(-3.0, 4.0, -5.0, 6.0), heights_m=(0.5, -0.5, 1.0, -1.0),
+        instrument_height_change_mm=35.0, controls=("B1",), n_plates=n_plates,
+        orientation_sigma_rad=orientation_sigma_rad,
+        shifts_mm={"S": (4.0, -3.0, 2.0), "O": (-5.0, 6.0, -3.0), "B1": (8.0, -6.0, 4.0),
+                   "B2": (40.0, -25.0, -30.0), "B3": (-35.0, 20.0, 25.0),
+                   "B4": (30.0, 40.0, -20.0)})
+
+
+def pixel(x_mm, z_mm):
+    """Pixel (col, row) of raw plate coordinates."""
+    return X0_PX + x_mm / PIXEL_MM, Z0_PX - z_mm / PIXEL_MM
+
+
+def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad=1e-3,
+         tolerance_line=False):
+    """Write the survey (exact parallaxes.csv, images, images.csv, image_survey.toml).
+
+    ``hidden``: (plate, epoch, id, kind) with kind 'patch' (a square of another grey
+    over the signal) or 'gone' (the signal not drawn).  Returns (truth, positions)
+    with positions[(plate, id)] = (col_ref, row_ref, col_cur, row_cur), true pixels.
+    """
+    out = Path(out)
+    rng = np.random.default_rng(seed)
+    s = site(orientation_sigma_rad, n_plates)
+    truth = forward.simulate(s, out, rng=rng)
+    Y = {b.id: truth.points[("A1", b.id)]["Y_m"] for b in s.benchmarks if b.id != "S"}
+    hid = {(p, e, i): k for p, e, i, k in hidden}
+    rows, positions = [], {}
+    for plate in range(1, n_plates + 1):
+        pts = {bid: v for (a, p, bid), v in truth.image_xz.items() if p == plate}
+        for e, epoch in enumerate(("reference", "current")):
+            sig, patches = [], []
+            for bid, v in pts.items():
+                col, row = pixel(v[2 * e], v[2 * e + 1])
+                radius = 190.0 * TARGET_RADIUS_M / Y[bid] / PIXEL_MM
+                kind = hid.get((plate, epoch, bid))
+                if kind == "patch":
+                    patches.append((col + 2, row - 1, radius + 3, 10000.0 + 2500.0))
+                if kind != "gone":
+                    sig.append((col, row, radius, 8000.0))
+                positions.setdefault((plate, bid), [None] * 4)[2 * e:2 * e + 2] = [col, row]
+            kw = (dict(blur=0.8) if e == 0 else
+                  dict(blur=1.1, gain=0.8, offset=1500.0, gradient=(0.8, -1.5)))
+            img = render(SHAPE, sig, background=10000.0, noise=noise, rng=rng,
+                         patches=patches, **kw)
+            name = f"plate{plate}_{'ref' if e == 0 else 'cur'}.{'png' if e == 0 else 'tif'}"
+            save(out / name, img)
+            rows.append(f"A1,{plate},{epoch},{name},{PIXEL_MM},{X0_PX},{Z0_PX}")
+    (out / "images.csv").write_text("alignment,plate,epoch,file,pixel_mm,x0_px,z0_px\n"
+                                    + "\n".join(rows) + "\n")
+    toml = (out / "survey.toml").read_text()
+    toml = toml.replace('parallaxes = "parallaxes.csv"', 'images = "images.csv"')
+    if not tolerance_line:
+        toml = "\n".join(l for l in toml.splitlines() if not l.startswith("pass_tolerance_mm"))
+    (out / "image_survey.toml").write_text(toml + "\n")
+    return truth, positions
