@@ -122,12 +122,28 @@ def frame_of(image, transform="affine", tolerance_mm=0.025):
     H = _fit(transform, col, row, x, z)
     xf, zf = _apply(H, col, row)
     res = np.column_stack([xf - x, zf - z])
-    worst = int(np.argmax(np.hypot(res[:, 0], res[:, 1])))
-    r = float(np.hypot(*res[worst]))
+    r = float(np.hypot(res[:, 0], res[:, 1]).max())
     if r > tolerance_mm:
+        worst = _worst_mark(transform, col, row, x, z, need, res)
+        r = float(np.hypot(*res[worst]))
         raise SurveyError(f"the fiducials of '{image.file}' do not fit: mark "
                           f"'{fid['mark'][worst]}' is {r:.4f} mm off the {transform} "
                           f"transformation (tolerance {tolerance_mm} mm); check its "
                           "calibrated coordinates and its pixel position", table,
                           int(rows[worst]), "x_mm")
     return PlateFrame(H, transform, res)
+
+
+def _worst_mark(kind, col, row, x, z, need, res):
+    """The mark that fits worst: the largest residual when left out of the fit (a least
+    squares fit spreads one bad mark over the others); the largest residual where too
+    few marks remain."""
+    n = len(col)
+    if n <= need:
+        return int(np.argmax(np.hypot(res[:, 0], res[:, 1])))
+    loo = np.empty(n)
+    for i in range(n):
+        k = np.arange(n) != i
+        xi, zi = _apply(_fit(kind, col[k], row[k], x[k], z[k]), col[i], row[i])
+        loo[i] = np.hypot(xi - x[i], zi - z[i])
+    return int(np.argmax(loo))

@@ -31,6 +31,7 @@ __all__ = ["Found", "Centre", "find_signal", "centre_fits", "correlation", "need
            "chip_around"]
 
 COARSE_RADIUS = 40      # search radius in (block-averaged) pixels beyond which to block average
+QUANTUM_NOISE = 12 ** -0.5
 MAX_RADIUS_PX = 24.0    # largest signal radius looked for (at least; the search radius if larger)
 
 
@@ -138,8 +139,10 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
         return None
     full = img[lo_r:hi_r, lo_c:hi_c]
     win = _block_mean(full, q)
+    win = win - win.mean()      # scipy's truncated LoG kernel does not sum to zero exactly
     noise = _noise(win)
-    floor = 1e-6 * max(float(np.ptp(full)), 1e-12)
+    # the noise is at least that of the grey levels' rounding (1 / sqrt 12)
+    floor = max(QUANTUM_NOISE, 1e-6 * float(np.ptp(full)))
     signed = np.stack([-s * s * ndi.gaussian_laplace(win, s) / max(noise * _log_noise_gain(s),
                                                                    floor) for s in sigmas])
     # bright blobs positive; either polarity where none is asked for
