@@ -179,7 +179,8 @@ def _bad(d, *extra):
 def hidden(tmp_path_factory):
     d = tmp_path_factory.mktemp("hidden")
     truth, pos = image_survey.make(d, noise=100.0, n_plates=6, orientation_sigma_rad=1e-4,
-                                   hidden=[(2, "current", "B3", "patch")], seed=3)
+                                   hidden=[(2, "current", "B3", "patch"),
+                                           (4, "reference", "B2", "patch")], seed=3)
     return d, truth, pos
 
 
@@ -194,14 +195,19 @@ def test_a_hidden_signal_is_rejected_on_that_plate_with_keep_going(hidden, tmp_p
     d, truth, pos = hidden
     chips = tmp_path / "chips"
     assert main(["run", str(d / "image_survey.toml"), "-o", str(tmp_path / "out"), "-q",
-                 "--no-pictures", "--format", "csv", "--keep-going", "--chips",
+                 "--no-pictures", "--keep-going", "--chips",
                  str(chips)]) == 0
     rec = _record(tmp_path / "out" / "parallaxes.csv")
     assert {(int(r["plate"]), r["pass"]) for r in rec if r["id"] == "B3"} == {
         (p, s) for p in (1, 3, 4, 5, 6) for s in "FB"}
+    assert {int(r["plate"]) for r in rec if r["id"] == "B2"} == {1, 2, 3, 5, 6}
     res = _results(tmp_path / "out" / "results.csv")
-    assert int(res["B3"]["n_plates"]) == 5
-    assert all(int(res[b]["n_plates"]) == 6 for b in ("B2", "B4"))
+    assert int(res["B3"]["n_plates"]) == 5 and int(res["B2"]["n_plates"]) == 5
+    assert int(res["B4"]["n_plates"]) == 6
+    from profileshift.outputs.gpkg import read_lineage
+    rej = read_lineage(tmp_path / "out" / "results.gpkg")["measurement"]["rejected"]
+    assert [r.split(":")[0] for r in rej] == ["B3 on plate 2 of A1 (current)",
+                                             "B2 on plate 4 of A1 (reference)"]
     # not mismatched: what is left agrees with the exact record
     assert main(["run", str(d / "survey.toml"), "-o", str(tmp_path / "exact"), "-q",
                  "--no-pictures", "--format", "csv"]) == 0

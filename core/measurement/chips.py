@@ -60,7 +60,8 @@ def chip_png(alignment, plate, point, imgs, where, status):
         x0 = e * (SIDE + 6)
         w = where[e]
         if w is None:
-            draw.text((x0 + 8, SIDE // 2), "not searched", fill=(120, 120, 120))
+            draw.text((x0 + 8, SIDE // 2), "not searched: the reference failed",
+                      fill=(120, 120, 120))
             continue
         a, (cx, cy) = _half(imgs[e], w, half)
         im = Image.fromarray(a, "L").resize((SIDE, SIDE), Image.NEAREST).convert("RGB")
@@ -75,7 +76,8 @@ def chip_png(alignment, plate, point, imgs, where, status):
         draw.line([(px, py + 3), (px, py + arm)], fill=colour, width=2)
         if not ok:
             draw.ellipse([px - arm, py - arm, px + arm, py + arm], outline=colour)
-        draw.text((x0 + 4, 2), name, fill=(255, 255, 0))
+        draw.rectangle([x0, 0, x0 + 8 + 7 * len(name), 13], fill=(0, 0, 0))
+        draw.text((x0 + 4, 1), name, fill=(255, 255, 0))
     draw.text((4, SIDE + 3), f"{point}  {alignment} plate {plate}", fill=(0, 0, 0))
     draw.text((4, SIDE + 18), status[:60], fill=(200, 0, 0) if status.startswith("REJ")
               else (0, 0, 0))

@@ -293,16 +293,18 @@ def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target):
                      mm=tuple(float(v) for v in pf[e].to_mm(*c.c)))
     r = correlation(imgs[0], cen[0], imgs[1], cen[1], found[0].polarity)
     if not r >= opts.min_correlation:
-        epoch = _culprit(found)
+        epoch = _culprit(found, cen)
         return None, (epoch, "low correlation", f"the epochs' signals correlate at "
                       f"{r:.3f}, below the threshold {opts.min_correlation} (a hidden or "
                       "different signal)"), where
     return _passes(pf, cen, found, mm, r), None, where
 
 
-def _culprit(found):
-    """The epoch to blame for a poor match: the one whose signal is the weaker."""
-    return "current" if found[1].strength <= found[0].strength else "reference"
+def _culprit(found, cen):
+    """The epoch to blame for a poor match: the one whose signal fits a blurred disk
+    worse (its fit's residual RMS over the image's pixel noise)."""
+    misfit = [cen[e].noise / found[e].noise for e in (0, 1)]
+    return "current" if misfit[1] >= misfit[0] else "reference"
 
 
 def _passes(pf, cen, found, mm, r):

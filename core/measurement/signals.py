@@ -48,13 +48,15 @@ def need_scipy():
 @dataclass
 class Found:
     """A signal found: position (px), radius (px), polarity (+1 bright, -1 dark),
-    significance (peak response over its noise) and strength (peak response)."""
+    significance (peak response over its noise), strength (peak response) and the
+    pixel noise of the window."""
     col: float
     row: float
     radius: float
     polarity: int
     significance: float
     strength: float
+    noise: float = 0.0
 
 
 @dataclass
@@ -167,7 +169,7 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
             s = s * 1.3 ** (0.5 * (y0 - y2) / den)
     sign = polarity or (1 if signed[k, i, j] > 0 else -1)
     return Found(float(pc[i, j]), float(pr[i, j]), math.sqrt(2.0) * s * q, int(sign), best,
-                 best * max(noise, floor))
+                 best * max(noise, floor), max(_noise(full), QUANTUM_NOISE))
 
 
 def chip_around(img, col, row, half):
