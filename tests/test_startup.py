@@ -26,7 +26,7 @@ def test_help_imports_nothing_heavy():
 
 
 def test_subcommand_help_imports_nothing_heavy():
-    for cmd in ("run", "demo", "epochs", "stereo", "check"):
+    for cmd in ("run", "demo", "epochs", "stereo", "check", "measure"):
         code = CODE.replace("main(['--help'])", f"main(['{cmd}', '--help'])")
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                              check=True).stdout

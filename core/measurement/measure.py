@@ -176,6 +176,7 @@ def measure_survey(survey, options=None, chips=None, progress=None):
     tick = progress or (lambda f: None)
     total = sum(len(p) for p in survey.plates) or 1
     done, mpix = 0, 0.0
+    seen = {}      # alignment point -> its signal (radius, polarity) on an earlier plate
     for a, al in enumerate(survey.alignments):
         gs = survey.alignment_points(a)
         for plate in survey.plates[a]:
@@ -183,7 +184,7 @@ def measure_survey(survey, options=None, chips=None, progress=None):
             imgs, pf = _open_pair(images, pair, opts, frames, hashes)
             mpix += imgs[0].size / 1e6 * 2
             got = _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected,
-                                 chips)
+                                 chips, seen)
             for n in cols:
                 cols[n].extend(got[n])
             done += 1
@@ -218,7 +219,7 @@ def _open_pair(images, pair, opts, frames, hashes):
     return out, pf
 
 
-def _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected, chips):
+def _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected, chips, seen):
     """The pointings of one plate pair, as record columns (lists)."""
     al = survey.alignments[survey.ap_alignment[gs[0]]]
     plate = pair["reference"].plate
@@ -227,7 +228,10 @@ def _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected, chi
     anchor = [None, None]
     results = []
     for j, g in enumerate(gs):
-        res, issue, where = _measure_point(imgs, pf, pred, keys, g, anchor, opts, j == 0)
+        res, issue, where = _measure_point(imgs, pf, pred, keys, g, anchor, opts, j == 0,
+                                           seen.get(g))
+        if res is not None:
+            seen.setdefault(g, (res["radius"], res["polarity"]))
         if issue is not None:
             e = issue[0]
             im = pair[e]
@@ -256,10 +260,11 @@ def _fail(iss, images, opts):
         raise SurveyError(f"{where}: {iss.detail}{hint}", images.name, iss.row, "file")
 
 
-def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target):
+def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target, hint=None):
     """One point on both images: (result dict, None, where) or (None, (epoch, kind,
     detail), where); ``where`` per epoch: (col, row, radius px, measured?) of the
-    centre, else of the signal found, else of the prediction."""
+    centre, else of the signal found, else of the prediction.  ``hint``: the
+    signal's (radius px, polarity) on an earlier plate, which narrows the scales."""
     found, cen, mm = [None, None], [None, None], [None, None]
     where = [None, None]
     for e in (0, 1):
@@ -271,10 +276,9 @@ def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target):
         col, row = pf[e].to_px(x, z)
         radius = opts.search_mm / pf[e].pixel_mm(col, row)
         other = found[0]
-        f = find_signal(imgs[e], float(col), float(row), radius,
-                        polarity=other.polarity if other else 0,
-                        radius_hint=other.radius if other else None,
-                        min_significance=opts.min_significance)
+        r_hint, pol = (other.radius, other.polarity) if other else (hint or (None, 0))
+        f = find_signal(imgs[e], float(col), float(row), radius, polarity=pol,
+                        radius_hint=r_hint, min_significance=opts.min_significance)
         epoch = ("reference", "current")[e]
         where[e] = (float(col), float(row), radius, False)
         if f is None:
@@ -309,7 +313,8 @@ def _culprit(found, cen):
 
 def _passes(pf, cen, found, mm, r):
     """Pass F (first pixel set) and B (second): plate mm and their standard errors."""
-    out = dict(c=(cen[0].c, cen[1].c), corr=r, mm=mm, radius=found[0].radius)
+    out = dict(c=(cen[0].c, cen[1].c), corr=r, mm=mm, radius=found[0].radius,
+               polarity=found[0].polarity)
     for p, name in ((0, "F"), (1, "B")):
         xz = [pf[e].to_mm(*cen[e].half[p]) for e in (0, 1)]
         m = []

@@ -32,6 +32,7 @@ __all__ = ["Found", "Centre", "find_signal", "centre_fits", "correlation", "need
 
 COARSE_RADIUS = 40      # search radius in (block-averaged) pixels beyond which to block average
 QUANTUM_NOISE = 12 ** -0.5
+SCALE_STEP = 1.4        # ratio of successive LoG scales
 MAX_RADIUS_PX = 24.0    # largest signal radius looked for (at least; the search radius if larger)
 
 
@@ -80,7 +81,7 @@ def _log_noise_gain(sigma):
     n = int(2 * math.ceil(4 * sigma) + 1)
     d = np.zeros((n, n))
     d[n // 2, n // 2] = 1.0
-    k = sigma ** 2 * ndi.gaussian_laplace(d, sigma)
+    k = sigma ** 2 * ndi.gaussian_laplace(d, sigma, truncate=3.0)
     return float(np.sqrt((k ** 2).sum()))
 
 
@@ -127,11 +128,13 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
     rmax = float(max_radius_px or max(R, MAX_RADIUS_PX))
     smax = max(1.0, rmax / math.sqrt(2.0) / q)
     sigmas = [0.8]
-    while sigmas[-1] * 1.3 <= smax:
-        sigmas.append(sigmas[-1] * 1.3)
+    while sigmas[-1] * SCALE_STEP <= smax:
+        sigmas.append(sigmas[-1] * SCALE_STEP)
     if radius_hint:
         s0 = radius_hint / math.sqrt(2.0) / q
         sigmas = [s for s in sigmas if s0 / 1.6 <= s <= s0 * 1.6] or [max(0.8, s0)]
+    if radius_hint and len(sigmas) < 3:
+        sigmas = [sigmas[0] / SCALE_STEP, sigmas[0], sigmas[0] * SCALE_STEP]
     m = int(math.ceil(3 * max(sigmas))) * q + q
     c0, r0 = int(round(col)), int(round(row))
     half = int(math.ceil(R)) + m
@@ -145,8 +148,8 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
     noise = _noise(win)
     # the noise is at least that of the grey levels' rounding (1 / sqrt 12)
     floor = max(QUANTUM_NOISE, 1e-6 * float(np.ptp(full)))
-    signed = np.stack([-s * s * ndi.gaussian_laplace(win, s) / max(noise * _log_noise_gain(s),
-                                                                   floor) for s in sigmas])
+    signed = np.stack([-s * s * ndi.gaussian_laplace(win, s, truncate=3.0)
+                       / max(noise * _log_noise_gain(s), floor) for s in sigmas])
     # bright blobs positive; either polarity where none is asked for
     resp = signed * polarity if polarity else np.abs(signed)
     rr, cc = np.mgrid[0:win.shape[0], 0:win.shape[1]]
@@ -166,7 +169,7 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
         y0, y1, y2 = resp[k - 1, i, j], best, resp[k + 1, i, j]
         den = y0 - 2 * y1 + y2
         if den < 0:
-            s = s * 1.3 ** (0.5 * (y0 - y2) / den)
+            s = s * SCALE_STEP ** (0.5 * (y0 - y2) / den)
     sign = polarity or (1 if signed[k, i, j] > 0 else -1)
     return Found(float(pc[i, j]), float(pr[i, j]), math.sqrt(2.0) * s * q, int(sign), best,
                  best * max(noise, floor), max(_noise(full), QUANTUM_NOISE))
