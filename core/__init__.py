@@ -27,7 +27,9 @@ The public API, importable from here (loaded on first use)::
 * method: :func:`reduce_survey`, :class:`Results`, :func:`reduce_epochs`;
 * outputs: :func:`write_outputs`, :class:`OutputRequest`,
   :func:`write_epoch_outputs`;
-* data: :func:`demo_survey_path`, :func:`demo_epochs_path`.
+* measurement: :func:`measure_survey`, :class:`MeasureOptions` (pseudo-parallaxes
+  from images);
+* data: :func:`demo_survey_path`, :func:`demo_epochs_path`, :func:`demo_images_path`.
 """
 
 import importlib
@@ -43,7 +45,8 @@ _API = {
     "reduce_epochs": "method.epochs",
     "write_outputs": "outputs.writing", "OutputRequest": "outputs.writing",
     "write_epoch_outputs": "outputs.writing",
-    "demo_survey_path": "data", "demo_epochs_path": "data",
+    "demo_survey_path": "data", "demo_epochs_path": "data", "demo_images_path": "data",
+    "measure_survey": "measurement.measure", "MeasureOptions": "measurement.measure",
 }
 
 __all__ = sorted(_API) + ["__version__"]

@@ -36,11 +36,12 @@ def pixel(x_mm, z_mm):
 
 
 def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad=1e-3,
-         tolerance_line=False):
+         tolerance_line=False, bits=16):
     """Write the survey (exact parallaxes.csv, images, images.csv, image_survey.toml).
 
     ``hidden``: (plate, epoch, id, kind) with kind 'patch' (a square of another grey
-    over the signal) or 'gone' (the signal not drawn).  Returns (truth, positions)
+    over the signal) or 'gone' (the signal not drawn).  ``bits`` 8: 8-bit PNGs, the grey
+    levels (and ``noise``) a hundredth.  Returns (truth, positions)
     with positions[(plate, id)] = (col_ref, row_ref, col_cur, row_cur), true pixels.
     """
     out = Path(out)
@@ -49,6 +50,7 @@ def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad
     truth = forward.simulate(s, out, rng=rng)
     Y = {b.id: truth.points[("A1", b.id)]["Y_m"] for b in s.benchmarks if b.id != "S"}
     hid = {(p, e, i): k for p, e, i, k in hidden}
+    lv = 1.0 if bits == 16 else 0.01
     rows, positions = [], {}
     for plate in range(1, n_plates + 1):
         pts = {bid: v for (a, p, bid), v in truth.image_xz.items() if p == plate}
@@ -59,16 +61,18 @@ def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad
                 radius = 190.0 * TARGET_RADIUS_M / Y[bid] / PIXEL_MM
                 kind = hid.get((plate, epoch, bid))
                 if kind == "patch":
-                    patches.append((col + 2, row - 1, radius + 3, 10000.0 + 2500.0))
+                    patches.append((col + 2, row - 1, radius + 3, lv * 12500.0))
                 if kind != "gone":
-                    sig.append((col, row, radius, 8000.0))
+                    sig.append((col, row, radius, lv * 8000.0))
                 positions.setdefault((plate, bid), [None] * 4)[2 * e:2 * e + 2] = [col, row]
             kw = (dict(blur=0.8) if e == 0 else
-                  dict(blur=1.1, gain=0.8, offset=1500.0, gradient=(0.8, -1.5)))
-            img = render(SHAPE, sig, background=10000.0, noise=noise, rng=rng,
+                  dict(blur=1.1, gain=0.8, offset=lv * 1500.0,
+                       gradient=(lv * 0.8, -lv * 1.5)))
+            img = render(SHAPE, sig, background=lv * 10000.0, noise=noise, rng=rng,
                          patches=patches, **kw)
-            name = f"plate{plate}_{'ref' if e == 0 else 'cur'}.{'png' if e == 0 else 'tif'}"
-            save(out / name, img)
+            ext = "png" if e == 0 or bits == 8 else "tif"
+            name = f"plate{plate}_{'ref' if e == 0 else 'cur'}.{ext}"
+            save(out / name, img, bits)
             rows.append(f"A1,{plate},{epoch},{name},{PIXEL_MM},{X0_PX},{Z0_PX}")
     (out / "images.csv").write_text("alignment,plate,epoch,file,pixel_mm,x0_px,z0_px\n"
                                     + "\n".join(rows) + "\n")

@@ -325,3 +325,23 @@ def test_image_formats_read_alike(tmp_path):
     for name in ("g16.png", "g16.tif"):
         assert np.array_equal(load(name), a16), name
     assert np.abs(load("rgb.jpg") - a8).mean() < 2.0
+
+
+def test_the_bundled_example_measures_to_its_exact_record(tmp_path):
+    """core/data/demo_images: the parallaxes relative to the target (what the reduction
+    uses; the exact record carries comparator offsets) agree to 0.1 px."""
+    from profileshift import demo_images_path
+    from pathlib import Path
+    assert main(["measure", "--demo", "-o", str(tmp_path / "rec.csv"), "-q"]) == 0
+    rec = _record(tmp_path / "rec.csv")
+    exact = _record(Path(demo_images_path()).parent / "parallaxes_exact.csv")
+
+    def rel(rows):
+        by = {(r["plate"], r["id"], r["pass"]): r for r in rows}
+        return {k: (float(r["px_mm"]) - float(by[(k[0], "O", k[2])]["px_mm"]),
+                    float(r["pz_mm"]) - float(by[(k[0], "O", k[2])]["pz_mm"]))
+                for k, r in by.items()}
+    a, b = rel(rec), rel(exact)
+    assert set(a) == set(b)
+    for k in a:
+        assert np.allclose(a[k], b[k], atol=0.1 * 0.05), k

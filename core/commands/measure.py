@@ -47,7 +47,10 @@ def add_command(sub):
                        description="Measure the pseudo-parallaxes of every point from the "
                                    "images named by the survey's images table and write "
                                    "them as a stereocomparator record (parallaxes.csv).")
-    m.add_argument("survey", metavar="SURVEY.toml")
+    m.add_argument("survey", metavar="SURVEY.toml", nargs="?",
+                   help="a survey naming images.csv in [tables]")
+    m.add_argument("--demo", action="store_true",
+                   help="measure the bundled example image survey instead")
     m.add_argument("-o", "--output", required=True, metavar="PARALLAXES.csv",
                    help="the record to write")
     m.add_argument("--overwrite", action="store_true", help="replace an existing record")
@@ -106,6 +109,11 @@ def run_measure(args):
     """``profileshift measure``: write the record (and the chips)."""
     from ..input.survey import read_survey
     from ..outputs.atomic import check_not_input, write_atomic
+    if args.demo:
+        from ..data import demo_images_path
+        args.survey = demo_images_path()
+    elif not args.survey:
+        raise SurveyError("expected a survey file (SURVEY.toml), or --demo")
     survey = read_survey(args.survey)
     if survey.options.get("images") is None:
         raise SurveyError("the survey names no images table in [tables] (images = "

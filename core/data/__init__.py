@@ -5,7 +5,7 @@ Imports nothing of the package.
 
 import os
 
-__all__ = ["demo_survey_path", "demo_epochs_path", "STYLE_DIR"]
+__all__ = ["demo_survey_path", "demo_epochs_path", "demo_images_path", "STYLE_DIR"]
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 STYLE_DIR = os.path.join(HERE, "styles")
@@ -19,3 +19,8 @@ def demo_survey_path():
 def demo_epochs_path():
     """Path of the four-series example survey (format profileshift/2)."""
     return os.path.join(HERE, "demo_epochs", "survey.toml")
+
+
+def demo_images_path():
+    """Path of the example image survey (plates as images, tools/make_image_demo.py)."""
+    return os.path.join(HERE, "demo_images", "survey.toml")
