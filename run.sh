@@ -24,7 +24,7 @@ PYTHON="${PYTHON:-python3}"
 SYSTEM_PYTHON=/usr/bin/python3
 # Debian packages the plugin suite needs: QGIS's Python bindings, qgis_process
 # (in the "qgis" package), and pytest/numpy for Debian's python3.
-QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy)
+QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy python3-scipy python3-pil)   # scipy, PIL: measuring images
 
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 export PIP_NO_INPUT=1

@@ -30,7 +30,9 @@ class RunSurveyAlgorithm(ProfileShiftAlgorithm):
     def shortHelpString(self):  # noqa: N802 (QGIS's name)
         return self.tr("""
 <p>Reads a survey in the format profileshift/1 (a <code>survey.toml</code> naming its CSV
-tables: benchmarks, geodetic, taping, parallaxes; paths relative to the TOML file) and
+tables: benchmarks, geodetic, taping, parallaxes, or images instead of parallaxes, which
+are then measured with the defaults of <i>Pseudo-parallaxes from images</i>; paths
+relative to the TOML file) and
 reduces it exactly as <code>profileshift run</code> does, with the grid scale of the
 survey CRS at each alignment computed by QGIS. Bad input stops with the CLI's one-line
 message (file, row or line, column or key).</p>
@@ -55,6 +57,9 @@ clockwise from grid north, degrees.</p>
         try:
             feedback.setProgress(0)
             survey = core_survey.read_survey(path)
+            if survey.options.get("images") is not None:     # plates as images: measure
+                from ..core.measurement.measure import measure_survey
+                survey, _ = measure_survey(survey)
             feedback.setProgress(20)
             crs = QgsCoordinateReferenceSystem(survey.crs)
             check_projected_metres(crs)

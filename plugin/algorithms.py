@@ -14,6 +14,7 @@ from .alg_accuracy_planning import AccuracyPlanningAlgorithm
 from .alg_benchmark_shifts import BenchmarkShiftsAlgorithm
 from .alg_common_line import CommonLineAlgorithm
 from .alg_displacement_vectors import DisplacementVectorsAlgorithm
+from .alg_measure import MeasureImagesAlgorithm
 from .alg_run_survey import RunSurveyAlgorithm
 from .alg_stereopair import StereopairAlgorithm
 
@@ -24,4 +25,5 @@ ALGORITHMS = [
     AccuracyPlanningAlgorithm,
     RunSurveyAlgorithm,
     StereopairAlgorithm,
+    MeasureImagesAlgorithm,
 ]

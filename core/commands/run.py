@@ -110,6 +110,9 @@ def check_survey(args):
     from ..input.survey import read_survey
     s = read_survey(args.survey)
     survey_grid_scale(s)
+    images = s.options.get("images")
+    record = (f"{len(images.files())} images to measure" if images is not None
+              else f"{len(s.pointings)} pointings")
     print(f"{args.survey}: valid ({len(s.benchmarks)} benchmarks, "
-          f"{len(s.alignments)} alignments, {len(s.pointings)} pointings)")
+          f"{len(s.alignments)} alignments, {record})")
     return 0

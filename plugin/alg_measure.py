@@ -1,0 +1,173 @@
+"""Pseudo-parallaxes measured from the plates' images (profileshift:measureimages).
+
+The numbers come from ``..core.measurement`` (``measure_survey``), the same
+function ``profileshift measure`` uses; the record goes to a table sink (the
+parallaxes input of *Benchmark shifts from pseudo-parallaxes*), the chips to
+a folder.
+"""
+
+import os
+
+import numpy as np
+from qgis.core import (
+    QgsProcessing,
+    QgsProcessingException,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFile,
+    QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterNumber,
+    QgsWkbTypes,
+)
+
+from ..core.input import survey as core_survey
+from ..core.input.errors import SurveyError
+from .tools.algorithm import ProfileShiftAlgorithm
+from .tools.features import attribute_rows, fields_for, write_features
+from .tools.feedback import Canceled, progress_callback
+
+TRANSFORMS = ("affine", "projective")
+
+
+class MeasureImagesAlgorithm(ProfileShiftAlgorithm):
+    GROUP = "Photogrammetry"
+    GROUP_ID = "photogrammetry"
+
+    SURVEY = "SURVEY"
+    SEARCH_MM = "SEARCH_MM"
+    MIN_CORRELATION = "MIN_CORRELATION"
+    MIN_SIGNIFICANCE = "MIN_SIGNIFICANCE"
+    KEEP_GOING = "KEEP_GOING"
+    FIDUCIAL_TRANSFORM = "FIDUCIAL_TRANSFORM"
+    FIDUCIAL_TOLERANCE = "FIDUCIAL_TOLERANCE"
+    CHIPS = "CHIPS"
+    OUTPUT = "OUTPUT"
+
+    def name(self):
+        return "measureimages"
+
+    def displayName(self):  # noqa: N802 (QGIS's name)
+        return self.tr("Pseudo-parallaxes from images (digital stereocomparator)")
+
+    def shortHelpString(self):  # noqa: N802 (QGIS's name)
+        return self.tr("""
+<p>Measures the stereocomparator record of a survey whose plates are images: a
+<code>survey.toml</code> naming <code>images = "images.csv"</code> (and optionally
+<code>fiducials = "fiducials.csv"</code>) in <code>[tables]</code> instead of parallaxes
+(docs/measure.md). The same numbers as <tt>profileshift measure</tt>.</p>
+<p>Every point is looked for near its image predicted from the survey geometry (the
+target O first, within the search radius; the others relative to the found O, which
+allows for the plate's orientation, within the radius for their motion), found as the
+strongest blob, and centred by least-squares fits of a blurred disk on two disjoint
+pixel sets: the forward and the backward pass, independent measurements, so that the
+pass tolerance and m = 1/2 sqrt([d^2]/n) keep their meaning. The two epochs' signals must
+correlate above the threshold. A signal not found or a poor match stops with a
+one-line message naming the point, the plate and the epoch, unless <i>keep going</i>
+rejects that pointing.</p>
+<h3>Output</h3>
+<p>A table: alignment, plate, id, pass, x_mm, z_mm, px_mm, pz_mm (format 1) and the
+quality columns correlation, m_px_mm, m_pz_mm and the centres on both images (px). It is
+the parallaxes input of <i>Benchmark shifts from pseudo-parallaxes</i>. Optional: a
+folder of chips, one PNG per point and plate, both epochs side by side with the measured
+centres marked.</p>
+<p><b>Needs</b> SciPy and Pillow in QGIS's Python (Debian/Ubuntu: python3-scipy,
+python3-pil; the Windows and macOS installers include them).</p>
+""")
+
+    def initAlgorithm(self, config=None):  # noqa: N802 (QGIS's name)
+        D = QgsProcessingParameterNumber.Double
+        self.addParameter(QgsProcessingParameterFile(
+            self.SURVEY, self.tr("Survey file naming images.csv (survey.toml)"),
+            QgsProcessingParameterFile.File, "toml"))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.SEARCH_MM, self.tr("Search radius on the image plane (mm)"), D, 1.5, False,
+            0.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MIN_CORRELATION, self.tr("Smallest correlation of the two epochs"), D, 0.7,
+            False, -1.0, 1.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MIN_SIGNIFICANCE, self.tr("Detection threshold (response over noise)"), D,
+            6.0, False, 0.0))
+        self.addParameter(QgsProcessingParameterBoolean(
+            self.KEEP_GOING, self.tr("Keep going: reject a pointing not found or poorly "
+                                     "matched"), False))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.FIDUCIAL_TRANSFORM, self.tr("Fiducial transformation of scans"),
+            list(TRANSFORMS), False, 0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.FIDUCIAL_TOLERANCE, self.tr("Largest fiducial residual (mm)"), D, 0.025,
+            False, 0.0))
+        self.addParameter(QgsProcessingParameterFolderDestination(
+            self.CHIPS, self.tr("Chips folder (one PNG per point and plate)"), optional=True,
+            createByDefault=False))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT, self.tr("Measured pseudo-parallaxes"), QgsProcessing.TypeVector))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
+        try:
+            return self._process(parameters, context, feedback)
+        except SurveyError as e:
+            raise QgsProcessingException(str(e))
+        except Canceled:
+            raise QgsProcessingException(self.tr("Canceled: no output written"))
+
+    def _options(self, parameters, context):
+        from ..core.measurement.measure import MeasureOptions
+        num = {k: self.parameterAsDouble(parameters, k, context) for k in (
+            self.SEARCH_MM, self.MIN_CORRELATION, self.MIN_SIGNIFICANCE,
+            self.FIDUCIAL_TOLERANCE)}
+        for k in (self.SEARCH_MM, self.MIN_SIGNIFICANCE, self.FIDUCIAL_TOLERANCE):
+            if not num[k] > 0:
+                raise QgsProcessingException(f"{k}: expected a number > 0, got {num[k]}")
+        return MeasureOptions(
+            search_mm=num[self.SEARCH_MM], min_correlation=num[self.MIN_CORRELATION],
+            min_significance=num[self.MIN_SIGNIFICANCE],
+            keep_going=self.parameterAsBool(parameters, self.KEEP_GOING, context),
+            fiducial_transform=TRANSFORMS[self.parameterAsEnum(
+                parameters, self.FIDUCIAL_TRANSFORM, context)],
+            fiducial_tolerance_mm=num[self.FIDUCIAL_TOLERANCE])
+
+    def _process(self, parameters, context, feedback):
+        from ..core.measurement.measure import QUALITY_COLUMNS, RECORD_COLUMNS, measure_survey
+        path = self.parameterAsFile(parameters, self.SURVEY, context)
+        opts = self._options(parameters, context)
+        survey = core_survey.read_survey(path)
+        if survey.options.get("images") is None:
+            raise QgsProcessingException(f"{os.path.basename(path)}: the survey names no "
+                                         "images table in [tables] (images = \"images.csv\")")
+        chips_dir = self.parameterAsString(parameters, self.CHIPS, context) or None
+        chips = _chip_writer(chips_dir) if chips_dir else None
+        tick = progress_callback(feedback, 0.0, 90.0)
+        _, m = measure_survey(survey, opts, chips=chips, progress=tick)
+        names = RECORD_COLUMNS + QUALITY_COLUMNS
+        cols = {n: np.asarray(m.columns[n], dtype=float if n not in (
+            "alignment", "id", "pass", "plate") else object) for n in names}
+        cols["plate"] = np.asarray(m.columns["plate"], dtype=np.int64)
+        fields = fields_for(cols, names)
+        sink, dest = self.parameterAsSink(parameters, self.OUTPUT, context, fields,
+                                          QgsWkbTypes.NoGeometry)
+        if sink is None:
+            raise QgsProcessingException(self.invalidSinkError(parameters, self.OUTPUT))
+        n = len(m.columns["id"])
+        write_features(sink, fields, attribute_rows(cols, names), None, feedback, 90.0, 100.0)
+        for r in m.lineage()["rejected"]:
+            feedback.pushInfo(f"rejected: {r}")
+        feedback.pushInfo(f"{n // 2} pointings measured in {len(m.images)} images "
+                          f"({m.megapixels:.1f} Mpixel); pass tolerance for the reduction "
+                          f"{m.pass_tolerance_mm * 1000:.1f} um")
+        out = {self.OUTPUT: dest}
+        if chips_dir:
+            out[self.CHIPS] = chips_dir
+        return out
+
+
+def _chip_writer(folder):
+    """chips callback of measure_survey writing PNGs into ``folder``."""
+    from ..core.measurement.chips import chip_name, chip_png
+    os.makedirs(folder, exist_ok=True)
+
+    def write(aid, plate, point, imgs, where, status):
+        with open(os.path.join(folder, chip_name(aid, plate, point)), "wb") as fh:
+            fh.write(chip_png(aid, plate, point, imgs, where, status))
+    return write

@@ -1,0 +1,74 @@
+"""Pseudo-parallaxes from images (profileshift:measureimages) in QGIS's own Python
+(scipy 1.10, Pillow 9.4 on Debian 12): the core's record, the chips, the core's
+one-line messages; runsurvey measures a survey naming images."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from qgis.core import QgsProcessingException
+
+from demo_layers import core, layer_columns
+
+pytest.importorskip("scipy")
+pytest.importorskip("PIL")
+
+
+def images_dir():
+    return Path(core().__file__).parent / "data" / "demo_images"
+
+
+@pytest.fixture
+def survey(tmp_path):
+    d = tmp_path / "s"
+    shutil.copytree(images_dir(), d)
+    return d
+
+
+def test_the_record_is_the_cores(run_algorithm, survey, tmp_path):
+    out = run_algorithm("measureimages", {"SURVEY": str(survey / "survey.toml"),
+                                          "CHIPS": str(tmp_path / "chips"),
+                                          "OUTPUT": "TEMPORARY_OUTPUT"})
+    got = layer_columns(out["OUTPUT"])
+    s = core("input.survey").read_survey(survey / "survey.toml")
+    _, m = core("measurement.measure").measure_survey(s)
+    ref = m.columns
+    assert len(got["id"]) == len(ref["id"]) == 2 * 4 * 5
+    for n in ("alignment", "id", "pass"):
+        assert got[n] == list(ref[n]), n
+    assert [int(v) for v in got["plate"]] == list(ref["plate"])
+    for n in ("x_mm", "z_mm", "px_mm", "pz_mm", "correlation", "m_px_mm", "ref_col_px"):
+        assert np.max(np.abs(np.array(got[n], float) - np.array(ref[n], float))) <= 1e-12, n
+    assert len(list((tmp_path / "chips").glob("*.png"))) == 4 * 5
+
+
+def test_bad_input_is_the_core_message(run_algorithm, survey):
+    (survey / "plate2_ref.png").write_bytes(b"no image")
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("measureimages", {"SURVEY": str(survey / "survey.toml"),
+                                        "OUTPUT": "TEMPORARY_OUTPUT"})
+    assert str(e.value).startswith("images.csv, row 4, column file: cannot read image "
+                                   "'plate2_ref.png'")
+
+
+def test_runsurvey_measures_a_survey_of_images(run_algorithm, survey):
+    out = run_algorithm("runsurvey", {"SURVEY": str(survey / "survey.toml"), "METHOD": 0,
+                                      "OUTPUT": "TEMPORARY_OUTPUT",
+                                      "ALIGNMENTS": "TEMPORARY_OUTPUT"})
+    got = layer_columns(out["OUTPUT"])
+    k = np.array([f["grid_scale"] for f in out["ALIGNMENTS"].getFeatures()], float)
+    c = core()
+    s = c.read_survey(survey / "survey.toml")
+    measured, _ = core("measurement.measure").measure_survey(s)
+    ref = c.reduce_survey(measured, grid_scale=k)
+    for bid in ("B2", "B3", "B4"):
+        i, j = got["id"].index(bid), list(ref.columns["id"]).index(bid)
+        for n in ("dX_mm", "dZ_mm", "m_dX_mm"):
+            assert abs(float(got[n][i]) - ref.columns[n][j]) <= 1e-9, (bid, n)
+
+
+def test_listed_in_photogrammetry(provider):
+    alg = [a for a in provider.algorithms() if a.name() == "measureimages"][0]
+    assert alg.groupId() == "photogrammetry"
+    assert "SciPy and Pillow" in alg.shortHelpString()
