@@ -4,7 +4,6 @@ disks (tests/render.py), with the images table, for the image-measurement tests.
 Imports nothing from the package.
 """
 
-import math
 from pathlib import Path
 
 import numpy as np

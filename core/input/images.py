@@ -207,6 +207,9 @@ def _skeleton(it, pairs, data, bt):
     b_ids = bt.strings("id") if bt is not None and bt.has("id") else np.zeros(0, object)
     b_al = (bt.strings("alignment", required=False) if bt is not None
             else np.zeros(0, object))
+    members = {}         # alignment id -> its benchmarks, grouped once
+    for b, x in zip(b_ids.tolist(), b_al.tolist()):
+        members.setdefault(x, []).append(b)
     for a in data.get("alignment", []) or []:
         if not isinstance(a, dict):
             continue
@@ -214,8 +217,8 @@ def _skeleton(it, pairs, data, bt):
         tg = str(a.get("target", "")).strip()
         st = str(a.get("station", "")).strip()
         ctl = [str(c).strip() for c in (a.get("controls") or []) if isinstance(c, str)]
-        mine = [b for b, x in zip(b_ids.tolist(), b_al.tolist()) if x == aid
-                and b not in ctl and b not in (st, tg)]
+        skip = set(ctl) | {st, tg}
+        mine = [b for b in members.get(aid, []) if b not in skip]
         al_ids.append(aid)
         pointed[aid] = list(dict.fromkeys([tg] + ctl + mine))
     rows, numbers = [], []

@@ -177,8 +177,9 @@ def measure_survey(survey, options=None, chips=None, progress=None):
     total = sum(len(p) for p in survey.plates) or 1
     done, mpix = 0, 0.0
     seen = {}      # alignment point -> its signal (radius, polarity) on an earlier plate
+    points = _points_by_alignment(survey)
     for a, al in enumerate(survey.alignments):
-        gs = survey.alignment_points(a)
+        gs = points[a]
         for plate in survey.plates[a]:
             pair = images.pairs[(al.id, int(plate))]
             imgs, pf = _open_pair(images, pair, opts, frames, hashes)
@@ -197,6 +198,14 @@ def measure_survey(survey, options=None, chips=None, progress=None):
                                              for r in p.values()), key=lambda r: r.row)],
                     tol, opts, frames, n_points=len(survey.ap_role), megapixels=mpix)
     return _measured_survey(survey, images, m), m
+
+
+def _points_by_alignment(survey):
+    """Alignment points of every alignment (target first), grouped once."""
+    ga = survey.ap_alignment
+    order = np.argsort(ga, kind="stable")
+    bounds = np.cumsum(np.bincount(ga, minlength=len(survey.alignments)))
+    return np.split(order, bounds[:-1])
 
 
 def _open_pair(images, pair, opts, frames, hashes):
@@ -375,6 +384,8 @@ def _check_points_left(survey, m):
     plates = {}
     for aid, p in zip(m.columns["alignment"], m.columns["plate"]):
         plates.setdefault(aid, set()).add(p)
+    names = survey.benchmarks.id[survey.ap_benchmark].astype(str)
+    points = _points_by_alignment(survey)
     for a, al in enumerate(survey.alignments):
         if len(plates.get(al.id, ())) < 2:
             lost = [i for i in m.rejected if i.alignment == al.id]
@@ -383,8 +394,7 @@ def _check_points_left(survey, m):
                               f"{lost[0].point} on plate {lost[0].plate}, {lost[0].detail}"
                               if lost else f"{al.id}: fewer than two plates measured",
                               images.name, lost[0].row if lost else None, "file")
-        for g in survey.alignment_points(a):
-            bid = str(survey.benchmarks.id[survey.ap_benchmark[g]])
+        for bid in names[points[a]].tolist():
             if (al.id, bid) not in have:
                 first = next(i for i in m.rejected if i.point == bid and i.alignment == al.id)
                 raise SurveyError(f"'{bid}' of {al.id} is rejected on every plate (first: plate "
