@@ -37,7 +37,7 @@ def _half(img, where, half):
     lo_c, lo_r = c0 - half, r0 - half
     sc = slice(max(lo_c, 0), min(c0 + half + 1, img.shape[1]))
     sr = slice(max(lo_r, 0), min(r0 + half + 1, img.shape[0]))
-    crop = img[sr, sc]
+    crop = img[sr, sc].astype(np.float64)
     if crop.size:
         lo, hi = np.percentile(crop, (1, 99))
         out[sr.start - lo_r:sr.stop - lo_r, sc.start - lo_c:sc.stop - lo_c] = (

@@ -25,7 +25,11 @@ def need_pillow():
 
 
 def load_grey(image, table_name):
-    """The image of an :class:`~..input.images.ImageRow` as a float64 array [rows, cols].
+    """The image of an :class:`~..input.images.ImageRow` as a 2-D array [rows, cols].
+
+    Grey images keep their own integer type (a scanned plate of 200 megapixels stays
+    400 MB at 16 bits); RGB becomes float32 luminance.  Consumers convert the small
+    windows they work on to float64.
 
     SurveyError naming ``table_name``, the image's row and ``file`` when it
     cannot be read.
@@ -36,12 +40,14 @@ def load_grey(image, table_name):
             im.load()
             mode = im.mode
             if mode in ("I;16", "I;16B", "I;16L", "I", "F"):
-                a = np.asarray(im, dtype=np.float64)
+                a = np.asarray(im)
+                if a.dtype.byteorder not in ("=", "|"):
+                    a = a.astype(a.dtype.newbyteorder("="))
             elif mode in ("L", "P", "1", "LA", "PA"):
-                a = np.asarray(im.convert("L"), dtype=np.float64)
+                a = np.asarray(im.convert("L"))
             else:
-                a = np.asarray(im.convert("RGB"), dtype=np.float64)
-                a = a @ np.array([0.299, 0.587, 0.114])
+                a = np.asarray(im.convert("RGB"), dtype=np.float32)
+                a = a @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
     except FileNotFoundError:
         raise SurveyError(f"image file '{image.file}' not found", table_name, image.row,
                           "file") from None

@@ -142,7 +142,7 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
     lo_r, hi_r = max(0, r0 - half), min(H, r0 + half + 1)
     if hi_c - lo_c < 4 or hi_r - lo_r < 4:
         return None
-    full = img[lo_r:hi_r, lo_c:hi_c]
+    full = img[lo_r:hi_r, lo_c:hi_c].astype(np.float64)
     win = _block_mean(full, q)
     win = win - win.mean()      # scipy's truncated LoG kernel does not sum to zero exactly
     noise = _noise(win)
@@ -176,13 +176,13 @@ def find_signal(img, col, row, radius_px, polarity=0, radius_hint=None, min_sign
 
 
 def chip_around(img, col, row, half):
-    """Integer-bounded chip of half-size ``half`` around (col, row) and its origin,
-    or None where it leaves the image."""
+    """Integer-bounded chip (float64) of half-size ``half`` around (col, row) and its
+    origin, or None where it leaves the image."""
     c0, r0 = int(round(col)), int(round(row))
     lo_c, lo_r = c0 - half, r0 - half
     if lo_c < 0 or lo_r < 0 or c0 + half + 1 > img.shape[1] or r0 + half + 1 > img.shape[0]:
         return None
-    return img[lo_r:r0 + half + 1, lo_c:c0 + half + 1], lo_c, lo_r
+    return img[lo_r:r0 + half + 1, lo_c:c0 + half + 1].astype(np.float64), lo_c, lo_r
 
 
 _SQRT2, _SQRTPI = math.sqrt(2.0), math.sqrt(math.pi)
