@@ -345,3 +345,20 @@ def test_the_bundled_example_measures_to_its_exact_record(tmp_path):
     assert set(a) == set(b)
     for k in a:
         assert np.allclose(a[k], b[k], atol=0.1 * 0.05), k
+
+
+def test_without_scipy_and_pillow_the_core_imports_and_says_what_it_needs(clean):
+    """scipy and Pillow are imported lazily: the core reads an image survey without them,
+    and the measurement stops with one line saying what to install."""
+    d = clean[0]
+    code = (
+        "import sys\n"
+        "sys.modules['scipy'] = None\n"
+        "sys.modules['PIL'] = None\n"
+        "from profileshift.commands.main import main\n"
+        f"sys.exit(main(['measure', {str(d / 'image_survey.toml')!r}, '-o', "
+        f"{str(d / 'never.csv')!r}]))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.strip().endswith("needs Pillow and SciPy: pip install pillow scipy")
+    assert not (d / "never.csv").exists()
