@@ -2,8 +2,9 @@
 
 A version 2 survey lists its series (epochs) and gives every table row the epoch
 it belongs to.  It is reduced by SPLITTING it into epoch pairs, each an ordinary
-version 1 survey (metadata dict + :class:`~.tables.RawTable` objects) that goes
-through :func:`.survey.build_survey` and :func:`.dispatch.reduce_survey`
+version 1 survey (metadata dict + :class:`profileshift.input.tables.RawTable`
+objects; :mod:`profileshift.input.epoch_survey` splits it) that goes through
+:func:`profileshift.input.survey.build_survey` and :func:`.dispatch.reduce_survey`
 unchanged:
 
 * the reference epoch against every later epoch i (*direct* pairs: the
@@ -94,7 +95,6 @@ def trend(t, y, s, s_ref=None, t_ref=None, min_dof_scale=3, alpha=0.05):
         ``dof_a``, ``scaled_a``, ``v0`` (velocity at the reference epoch from
         the parabola); ``n`` epochs used (the reference included).
     """
-    from ..statistics.distributions import t_sf
     t = np.asarray(t, dtype=float)
     y = np.atleast_2d(np.asarray(y, dtype=float))
     s = np.atleast_2d(np.asarray(s, dtype=float))
@@ -103,6 +103,26 @@ def trend(t, y, s, s_ref=None, t_ref=None, min_dof_scale=3, alpha=0.05):
     tau = t - t_ref
     ok = np.isfinite(y) & np.isfinite(s)
     var = np.where(ok, np.maximum(s, 0.0) ** 2, np.nan)
+    vr = _reference_variance(ok, var, s_ref, B, T)
+    w = np.where(ok, 1.0 / np.maximum(np.where(ok, var, 1.0) - vr[:, None], VAR_FLOOR_MM2),
+                 0.0)
+    y0 = np.where(ok, y, 0.0)
+    n = ok.sum(axis=1)
+    out = {"n": n + 1}
+    line = _gls_fit(tau[:, None], w, vr, y0, ok, n, min_dof_scale)
+    out.update(_fit_columns("v", line))
+    out.update(_velocity_test(out["v"], out["m_v"], line, alpha))
+    parabola = _gls_fit(np.stack([tau, 0.5 * tau ** 2], axis=1), w, vr, y0, ok, n,
+                        min_dof_scale)
+    out.update(_fit_columns("a", parabola))
+    out["v0"] = np.where(parabola["usable"], parabola["x"][:, 0], np.nan)
+    return out
+
+
+def _reference_variance(ok, var, s_ref, B, T):
+    """Variance (mm^2, ``(B,)``) of the reference epoch common to a row's shifts:
+    ``s_ref^2``, by default half the row's smallest variance; kept below that
+    smallest variance by :data:`VAR_FLOOR_MM2` and not negative."""
     if s_ref is None:
         s_ref = np.full(B, np.nan)
     vr = np.asarray(s_ref, dtype=float) ** 2
@@ -111,59 +131,68 @@ def trend(t, y, s, s_ref=None, t_ref=None, min_dof_scale=3, alpha=0.05):
     vr = np.where(np.isnan(vr), np.where(np.isfinite(half_min), half_min, 0.0), vr)
     vr = np.minimum(vr, np.nanmin(np.where(ok, var, np.inf), axis=1) - VAR_FLOOR_MM2
                     if T else vr)
-    vr = np.maximum(vr, 0.0)
-    w = np.where(ok, 1.0 / np.maximum(np.where(ok, var, 1.0) - vr[:, None], VAR_FLOOR_MM2),
-                 0.0)
-    y0 = np.where(ok, y, 0.0)
-    n = ok.sum(axis=1)
-    out = {"n": n + 1}
-    for name, A in (("v", tau[:, None]), ("a", np.stack([tau, 0.5 * tau ** 2], axis=1))):
-        p = A.shape[1]
-        # normal equations of GLS with C = D + vr 11^T (Sherman-Morrison)
-        gam = vr / (1.0 + vr * w.sum(axis=1))                           # (B,)
-        Aw1 = w @ A                                                       # (B, p)
-        N = np.einsum("bt,tp,tq->bpq", w, A, A) - gam[:, None, None] * \
-            Aw1[:, :, None] * Aw1[:, None, :]
-        wy = (w * y0).sum(axis=1)
-        rhs = np.einsum("bt,tp->bp", w * y0, A) - gam[:, None] * Aw1 * wy[:, None]
-        usable = n >= p
-        Nn = np.where(usable[:, None, None], N, np.eye(p))
-        try:
-            Q = np.linalg.inv(Nn)
-        except np.linalg.LinAlgError:
-            Q = np.linalg.pinv(Nn)
-        x = np.einsum("bpq,bq->bp", Q, rhs)
-        r = np.where(ok, y0 - x @ A.T, 0.0)
-        wr = (w * r).sum(axis=1)
-        vpv = (w * r * r).sum(axis=1) - gam * wr * wr
-        dof = n - p
-        with np.errstate(invalid="ignore", divide="ignore"):
-            s0 = np.where(dof > 0, np.sqrt(np.maximum(vpv, 0.0) / np.maximum(dof, 1)), np.nan)
-        scaled = dof >= min_dof_scale
-        k = p - 1
-        m_formal = np.sqrt(np.maximum(Q[:, k, k], 0.0))
-        m = np.where(scaled, m_formal * np.nan_to_num(s0), m_formal)
-        est = np.where(usable, x[:, k], np.nan)
-        m_formal = np.where(usable, m_formal, np.nan)
-        m = np.where(usable, m, np.nan)
-        out[name] = est
-        out[f"m_{name}"] = m
-        out[f"m_{name}_formal"] = m_formal
-        out[f"sigma0_{name}"] = np.where(usable, s0, np.nan)
-        out[f"dof_{name}"] = np.maximum(dof, 0)
-        out[f"scaled_{name}"] = scaled & usable
-        if name == "v":
-            with np.errstate(invalid="ignore", divide="ignore"):
-                tv = est / m
-            df = np.where(scaled, np.maximum(dof, 1), np.inf).astype(float)
-            pv = 2.0 * t_sf(np.abs(np.nan_to_num(tv)), df)
-            pv = np.where(np.isfinite(tv), pv, np.nan)
-            out["t_v"] = tv
-            out["p_v"] = pv
-            out["significant_v"] = np.isfinite(pv) & (pv < alpha)
-        else:
-            out["v0"] = np.where(usable, x[:, 0], np.nan)
-    return out
+    return np.maximum(vr, 0.0)
+
+
+def _gls_fit(A, w, vr, y0, ok, n, min_dof_scale):
+    """GLS fit of the rows ``y0`` on the columns of ``A`` ``(T, p)``, covariance
+    diag(1/w) + vr 11^T (Sherman-Morrison).
+
+    Returns a dict: parameters ``x`` ``(B, p)``, ``usable`` (n >= p), ``dof``,
+    ``s0`` (sigma0 hat), ``scaled`` (dof >= min_dof_scale), the formal and the
+    reported standard error ``m_formal``, ``m`` of the last parameter.
+    """
+    p = A.shape[1]
+    # normal equations of GLS with C = D + vr 11^T (Sherman-Morrison)
+    gam = vr / (1.0 + vr * w.sum(axis=1))                               # (B,)
+    Aw1 = w @ A                                                           # (B, p)
+    N = np.einsum("bt,tp,tq->bpq", w, A, A) - gam[:, None, None] * \
+        Aw1[:, :, None] * Aw1[:, None, :]
+    wy = (w * y0).sum(axis=1)
+    rhs = np.einsum("bt,tp->bp", w * y0, A) - gam[:, None] * Aw1 * wy[:, None]
+    usable = n >= p
+    Nn = np.where(usable[:, None, None], N, np.eye(p))
+    try:
+        Q = np.linalg.inv(Nn)
+    except np.linalg.LinAlgError:
+        Q = np.linalg.pinv(Nn)
+    x = np.einsum("bpq,bq->bp", Q, rhs)
+    r = np.where(ok, y0 - x @ A.T, 0.0)
+    wr = (w * r).sum(axis=1)
+    vpv = (w * r * r).sum(axis=1) - gam * wr * wr
+    dof = n - p
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s0 = np.where(dof > 0, np.sqrt(np.maximum(vpv, 0.0) / np.maximum(dof, 1)), np.nan)
+    scaled = dof >= min_dof_scale
+    k = p - 1
+    m_formal = np.sqrt(np.maximum(Q[:, k, k], 0.0))
+    m = np.where(scaled, m_formal * np.nan_to_num(s0), m_formal)
+    return dict(x=x, usable=usable, dof=dof, s0=s0, scaled=scaled, m_formal=m_formal, m=m)
+
+
+def _fit_columns(name, fit):
+    """The columns ``name``, ``m_name``, ... of :func:`trend` of one fit (its last
+    parameter), NaN where the row has too few epochs."""
+    usable = fit["usable"]
+    return {name: np.where(usable, fit["x"][:, -1], np.nan),
+            f"m_{name}": np.where(usable, fit["m"], np.nan),
+            f"m_{name}_formal": np.where(usable, fit["m_formal"], np.nan),
+            f"sigma0_{name}": np.where(usable, fit["s0"], np.nan),
+            f"dof_{name}": np.maximum(fit["dof"], 0),
+            f"scaled_{name}": fit["scaled"] & usable}
+
+
+def _velocity_test(est, m, line, alpha):
+    """Two-sided t test of the velocity ``est`` (standard error ``m``) of the fit
+    ``line``: ``t_v``, ``p_v`` (Student t on the degrees of freedom when scaled,
+    else normal), ``significant_v``."""
+    from ..statistics.distributions import t_sf
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tv = est / m
+    df = np.where(line["scaled"], np.maximum(line["dof"], 1), np.inf).astype(float)
+    pv = 2.0 * t_sf(np.abs(np.nan_to_num(tv)), df)
+    pv = np.where(np.isfinite(tv), pv, np.nan)
+    return {"t_v": tv, "p_v": pv, "significant_v": np.isfinite(pv) & (pv < alpha)}
 
 
 # ---------------------------------------------------------------------------
@@ -298,7 +327,7 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
         Passed to :func:`.dispatch.reduce_survey`.
     grid_scale : float, array or callable
         Grid factor(s); a callable gets each pair's Survey and returns them
-        (the CLI passes ``cli.survey_grid_scale``).
+        (the CLI passes :func:`profileshift.input.crs.survey_grid_scale`).
     min_dof_scale : int
         Degrees of freedom from which the standard errors of the fit are
         scaled by the a-posteriori sigma0.
@@ -306,102 +335,149 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
         Level of the velocity test.
     """
     tick = progress or (lambda fr: None)
-    bm = es.benchmarks
-    nb = len(bm)
     ep_ids = [e for e, _ in es.epochs]
     dates = [d for _, d in es.epochs]
-    T = len(ep_ids)
-    comps = list(SERIES_COMPONENTS)
-    cum = {c: np.full((nb, T), np.nan) for c in comps}
-    cum_m = {c: np.full((nb, T), np.nan) for c in comps}
-    inc = {c: np.full((nb, T), np.nan) for c in comps}
-    inc_m = {c: np.full((nb, T), np.nan) for c in comps}
-    source = np.full((nb, T), "missing", dtype=object)
-    source[:, 0] = "reference"
-    for c in comps:
-        cum[c][:, 0] = 0.0
-        cum_m[c][:, 0] = 0.0
-    role = np.array([""] * nb, dtype=object)
-    align = np.array([""] * nb, dtype=object)
-    chain = np.full(nb, np.nan)
-    first = None
-    warnings = []
-    reduced = []
-    ref = es.reference
-    done = 0
+    runner = _PairRunner(es, method, grid_scale, tick)
+    cum = _Cumulative(len(es.benchmarks), len(ep_ids))
+    for j in range(1, len(ep_ids)):
+        _add_epoch(es, runner, cum, j, ep_ids[j], ep_ids[j - 1])
+    ty = decimal_year(dates)
+    vel = _velocities(es, runner, cum, dates, ty, min_dof_scale, alpha)
+    ser = _series(es.benchmarks, runner, cum, ep_ids, dates, ty)
+    first = runner.reduced[0][1] if runner.reduced else None
+    meta = dict(survey=es.name, source=es.source, crs=es.crs, reference=es.reference,
+                epochs=[dict(id=e, date=d, decimal_year=float(y)) for (e, d), y in
+                        zip(es.epochs, ty)],
+                pairs=[dict(reference=p.reference, current=p.current, kind=p.kind,
+                            method=r.meta["method"]) for p, r in runner.reduced],
+                profiles=first.meta["profiles"] if first else [],
+                min_dof_scale=min_dof_scale, alpha=alpha, warnings=runner.warnings,
+                dropped_epochs=es.options.get("dropped_epochs", []))
+    tick(1.0)
+    return EpochResults(ser, vel, runner.reduced, meta)
 
-    def run(p, moved=None):
-        nonlocal first, chain, done
+
+class _PairRunner:
+    """Reduces the epoch pairs one by one and gathers what the pairs say of each
+    benchmark: its highest ``role`` and its ``alignment`` (``(nb,)``), its
+    ``chainage`` (from the first direct pair that gives it), the warnings
+    (prefixed with the pair) and the ``reduced`` (Pair, Results)."""
+
+    def __init__(self, es, method, grid_scale, tick):
+        nb = len(es.benchmarks)
+        self.n_pairs = len(es.pairs)
+        self.method, self.grid_scale, self.tick = method, grid_scale, tick
+        self.role = np.array([""] * nb, dtype=object)
+        self.align = np.array([""] * nb, dtype=object)
+        self.chain = np.full(nb, np.nan)
+        self.warnings = []
+        self.reduced = []
+
+    def run(self, p, moved=None):
+        """Reduce pair ``p`` (its reference coordinates ``moved`` by the known
+        cumulative shifts dE, dN, dH when given); its :func:`_components`."""
         s = p.survey if moved is None else _moved(p.survey, *moved)
-        k = grid_scale(s) if callable(grid_scale) else grid_scale
+        k = self.grid_scale(s) if callable(self.grid_scale) else self.grid_scale
         try:
-            res = reduce_survey(s, method=method, grid_scale=k)
+            res = reduce_survey(s, method=self.method, grid_scale=k)
         except SurveyError as e:
             raise label_pair_error(e, f"epoch {p.current} against {p.reference}") from None
-        reduced.append((p, res))
-        if first is None:
-            first = res
+        self.reduced.append((p, res))
         rr = res.columns["role"]
         better = (np.array([ROLE_RANK.get(x, 0) for x in rr]) >
-                  np.array([ROLE_RANK.get(x, 0) for x in role])) & \
+                  np.array([ROLE_RANK.get(x, 0) for x in self.role])) & \
             np.isfinite(res.columns["dE_mm"])
-        role[better] = rr[better]
-        align[better] = res.columns["alignment"][better]
+        self.role[better] = rr[better]
+        self.align[better] = res.columns["alignment"][better]
         if moved is None:
-            chain = np.where(np.isnan(chain), res.columns["chainage_m"], chain)
-        warnings.extend(f"epoch {p.current} against {p.reference}: {w}"
-                        for w in res.meta["warnings"])
-        done += 1
-        tick(0.9 * done / len(es.pairs))
+            self.chain = np.where(np.isnan(self.chain), res.columns["chainage_m"], self.chain)
+        self.warnings.extend(f"epoch {p.current} against {p.reference}: {w}"
+                             for w in res.meta["warnings"])
+        self.tick(0.9 * len(self.reduced) / self.n_pairs)
         return _components(res)
 
-    for j in range(1, T):
-        cur, prev = ep_ids[j], ep_ids[j - 1]
-        d = es.pair(ref, cur)
-        dc = run(d) if d is not None else None
-        if prev == ref:
-            qc = dc
-        else:
-            q = es.pair(prev, cur)
-            # the previous pair's reference coordinates: the positions at the previous epoch
-            qc = run(q, (cum["dE"][:, j - 1], cum["dN"][:, j - 1], cum["dH"][:, j - 1])) \
-                if q is not None else None
-        for c in comps:
-            if qc is not None:
-                inc[c][:, j], inc_m[c][:, j] = qc[c]
-            if dc is not None:
-                cum[c][:, j], cum_m[c][:, j] = dc[c]
-        if dc is not None:
-            source[np.isfinite(cum["dE"][:, j]), j] = "direct"
-        if qc is not None:
-            need = ~np.isfinite(cum["dE"][:, j]) & np.isfinite(cum["dE"][:, j - 1]) & \
-                np.isfinite(inc["dE"][:, j])
-            for c in comps:
-                cum[c][need, j] = cum[c][need, j - 1] + inc[c][need, j]
-                cum_m[c][need, j] = np.hypot(cum_m[c][need, j - 1], inc_m[c][need, j])
-            source[need, j] = "chained"
 
-    # ---- velocities ------------------------------------------------------
-    ty = decimal_year(dates)
+class _Cumulative:
+    """Per component of :data:`SERIES_COMPONENTS` ``(nb, T)`` arrays: the
+    cumulative shift ``cum`` and its standard error ``cum_m`` (zero at the
+    reference epoch), the increment ``inc``, ``inc_m`` against the previous
+    epoch; ``source`` of each cumulative shift."""
+
+    def __init__(self, nb, T):
+        comps = list(SERIES_COMPONENTS)
+        self.cum = {c: np.full((nb, T), np.nan) for c in comps}
+        self.cum_m = {c: np.full((nb, T), np.nan) for c in comps}
+        self.inc = {c: np.full((nb, T), np.nan) for c in comps}
+        self.inc_m = {c: np.full((nb, T), np.nan) for c in comps}
+        self.source = np.full((nb, T), "missing", dtype=object)
+        self.source[:, 0] = "reference"
+        for c in comps:
+            self.cum[c][:, 0] = 0.0
+            self.cum_m[c][:, 0] = 0.0
+
+
+def _add_epoch(es, runner, cum, j, cur, prev):
+    """Epoch ``j``: the direct pair (reference -> ``cur``) gives the cumulative
+    shifts, the previous pair (``prev`` -> ``cur``) the increments, which
+    chain the cumulative shifts where no direct pair gives them."""
+    d = es.pair(es.reference, cur)
+    dc = runner.run(d) if d is not None else None
+    if prev == es.reference:
+        qc = dc
+    else:
+        q = es.pair(prev, cur)
+        # the previous pair's reference coordinates: the positions at the previous epoch
+        qc = runner.run(q, (cum.cum["dE"][:, j - 1], cum.cum["dN"][:, j - 1],
+                            cum.cum["dH"][:, j - 1])) if q is not None else None
+    for c in SERIES_COMPONENTS:
+        if qc is not None:
+            cum.inc[c][:, j], cum.inc_m[c][:, j] = qc[c]
+        if dc is not None:
+            cum.cum[c][:, j], cum.cum_m[c][:, j] = dc[c]
+    if dc is not None:
+        cum.source[np.isfinite(cum.cum["dE"][:, j]), j] = "direct"
+    if qc is not None:
+        need = ~np.isfinite(cum.cum["dE"][:, j]) & np.isfinite(cum.cum["dE"][:, j - 1]) & \
+            np.isfinite(cum.inc["dE"][:, j])
+        for c in SERIES_COMPONENTS:
+            cum.cum[c][need, j] = cum.cum[c][need, j - 1] + cum.inc[c][need, j]
+            cum.cum_m[c][need, j] = np.hypot(cum.cum_m[c][need, j - 1], cum.inc_m[c][need, j])
+        cum.source[need, j] = "chained"
+
+
+def _reference_sigmas(es):
+    """Standard errors (mm, ``(nb,)``) of the reference epoch's positions, plan and
+    height, where the survey gives them (NaN elsewhere)."""
+    nb = len(es.benchmarks)
     sref = np.full(nb, np.nan)
     sref_h = np.full(nb, np.nan)
-    bi = {b: i for i, b in enumerate(bm.id)}
+    bi = {b: i for i, b in enumerate(es.benchmarks.id)}
     for bid, (mp, mh) in es.ref_sigma.items():
         if bid in bi:
             sref[bi[bid]], sref_h[bi[bid]] = mp, mh
-    vel = {"id": bm.id.copy(), "profile": bm.profile.copy(), "alignment": align,
-           "role": role, "E_m": bm.E.copy(), "N_m": bm.N.copy(), "H_m": bm.H.copy(),
-           "chainage_m": chain}
+    return sref, sref_h
+
+
+def _velocities(es, runner, cum, dates, ty, min_dof_scale, alpha):
+    """:attr:`EpochResults.velocities`: the :func:`trend` of every component, the
+    epochs used, the horizontal velocity and its azimuth, the verdict."""
+    bm = es.benchmarks
+    nb = len(bm)
+    sref, sref_h = _reference_sigmas(es)
+    vel = {"id": bm.id.copy(), "profile": bm.profile.copy(), "alignment": runner.align,
+           "role": runner.role, "E_m": bm.E.copy(), "N_m": bm.N.copy(), "H_m": bm.H.copy(),
+           "chainage_m": runner.chain}
     fits = {}
-    for c in comps:
+    for c in SERIES_COMPONENTS:
         sr = sref_h if c in ("dH", "dZ") else sref
-        fits[c] = trend(ty[1:], cum[c][:, 1:], cum_m[c][:, 1:], s_ref=sr, t_ref=ty[0],
-                        min_dof_scale=min_dof_scale, alpha=alpha)
+        fits[c] = trend(ty[1:], cum.cum[c][:, 1:], cum.cum_m[c][:, 1:], s_ref=sr,
+                        t_ref=ty[0], min_dof_scale=min_dof_scale, alpha=alpha)
     fE = fits["dE"]
     vel["n_epochs"] = fE["n"].astype(np.int64)
     vel["first_date"] = np.array([dates[0]] * nb, dtype=object)
-    last = np.array([dates[int(np.flatnonzero(np.isfinite(cum["dE"][i]))[-1])]
-                     for i in range(nb)], dtype=object)
+    # the last epoch with a shift (the reference epoch's zero at the least)
+    known = np.isfinite(cum.cum["dE"])
+    last = np.array(dates, dtype=object)[known.shape[1] - 1 - np.argmax(known[:, ::-1], axis=1)]
     vel["last_date"] = last
     vel["span_yr"] = decimal_year(list(last)) - ty[0]
     vel["dof_v"] = fE["dof_v"].astype(np.int64)
@@ -413,14 +489,7 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
         vel[f"sigma0_v_{nme}"] = f["sigma0_v"]
         vel[f"t_v_{nme}"] = f["t_v"]
         vel[f"p_v_{nme}"] = f["p_v"]
-    vE, vN = fE["v"], fits["dN"]["v"]
-    vh = np.hypot(vE, vN)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mvh = np.sqrt((vE * fE["m_v"]) ** 2 + (vN * fits["dN"]["m_v"]) ** 2) / vh
-    vel["v_horizontal_mm_yr"] = vh
-    vel["m_v_horizontal_mm_yr"] = mvh
-    vel["azimuth_v_deg"] = np.where(np.isfinite(vh), np.degrees(np.arctan2(vE, vN)) % 360.0,
-                                    np.nan)
+    vel.update(_horizontal_velocity(fE, fits["dN"]))
     # significance of the velocity: horizontal (either plan axis) or vertical, at alpha
     sig = np.zeros(nb, dtype=bool)
     for c in ("dE", "dN", "dH"):
@@ -432,29 +501,37 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
         f, nme = fits[c], _VNAME[c]
         vel[f"a_{nme}_mm_yr2"] = f["a"]
         vel[f"m_a_{nme}_mm_yr2"] = f["m_a"]
+    return vel
 
-    # ---- series, long format ----------------------------------------------
+
+def _horizontal_velocity(fE, fN):
+    """Horizontal velocity (mm/yr), its standard error and azimuth (deg) from the
+    fits of dE and dN."""
+    vE, vN = fE["v"], fN["v"]
+    vh = np.hypot(vE, vN)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mvh = np.sqrt((vE * fE["m_v"]) ** 2 + (vN * fN["m_v"]) ** 2) / vh
+    return {"v_horizontal_mm_yr": vh, "m_v_horizontal_mm_yr": mvh,
+            "azimuth_v_deg": np.where(np.isfinite(vh),
+                                      np.degrees(np.arctan2(vE, vN)) % 360.0, np.nan)}
+
+
+def _series(bm, runner, cum, ep_ids, dates, ty):
+    """:attr:`EpochResults.series`: one row per benchmark and epoch (long format)."""
+    nb, T = len(bm), len(ep_ids)
     rep = lambda a: np.repeat(np.asarray(a), T)  # noqa: E731
     tile = lambda a: np.tile(np.asarray(a, dtype=object), nb)  # noqa: E731
     ser = {"id": rep(bm.id).astype(object), "profile": rep(bm.profile).astype(object),
-           "alignment": rep(align).astype(object), "role": rep(role).astype(object),
-           "E_m": rep(bm.E), "N_m": rep(bm.N), "H_m": rep(bm.H), "chainage_m": rep(chain),
-           "epoch": tile(ep_ids), "date": tile(dates),
-           "decimal_year": np.tile(ty, nb), "source": source.reshape(-1)}
-    for c in comps:
-        ser[f"{c}_mm"] = cum[c].reshape(-1)
-        ser[f"se_{c}_mm"] = cum_m[c].reshape(-1)
+           "alignment": rep(runner.align).astype(object),
+           "role": rep(runner.role).astype(object),
+           "E_m": rep(bm.E), "N_m": rep(bm.N), "H_m": rep(bm.H),
+           "chainage_m": rep(runner.chain), "epoch": tile(ep_ids), "date": tile(dates),
+           "decimal_year": np.tile(ty, nb), "source": cum.source.reshape(-1)}
+    for c in SERIES_COMPONENTS:
+        ser[f"{c}_mm"] = cum.cum[c].reshape(-1)
+        ser[f"se_{c}_mm"] = cum.cum_m[c].reshape(-1)
     ser["previous_epoch"] = tile([""] + ep_ids[:-1])
-    for c in comps:
-        ser[f"inc_{c}_mm"] = inc[c].reshape(-1)
-        ser[f"se_inc_{c}_mm"] = inc_m[c].reshape(-1)
-    meta = dict(survey=es.name, source=es.source, crs=es.crs, reference=ref,
-                epochs=[dict(id=e, date=d, decimal_year=float(y)) for (e, d), y in
-                        zip(es.epochs, ty)],
-                pairs=[dict(reference=p.reference, current=p.current, kind=p.kind,
-                            method=r.meta["method"]) for p, r in reduced],
-                profiles=first.meta["profiles"] if first else [],
-                min_dof_scale=min_dof_scale, alpha=alpha, warnings=warnings,
-                dropped_epochs=es.options.get("dropped_epochs", []))
-    tick(1.0)
-    return EpochResults(ser, vel, reduced, meta)
+    for c in SERIES_COMPONENTS:
+        ser[f"inc_{c}_mm"] = cum.inc[c].reshape(-1)
+        ser[f"se_inc_{c}_mm"] = cum.inc_m[c].reshape(-1)
+    return ser
