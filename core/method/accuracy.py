@@ -70,95 +70,135 @@ def apriori(geo, survey, gb, a_b, x0b, z0b, ctl, x0c, z0c, zO_raw0, sigma, n_pla
     an alignment).  ``sigma`` is ``[A, 2]``: precision of a pass mean in px
     and pz (mm).
     """
-    f = geo.f
-    ga = survey.ap_alignment
-    A = len(geo.E0)
-    lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
     # reference image coordinates: measured or predicted, never NaN on existing plates
     with np.errstate(invalid="ignore"):
         xb, zb = plate_mean(x0b), plate_mean(z0b)
         xc = plate_mean(x0c) if len(ctl) else np.zeros(0)
         zc = plate_mean(z0c) if len(ctl) else np.zeros(0)
+    yi_, DX, DZ = _point_sensitivities(geo, gb, a_b, xb, zb)
+    t = _Terms(DX, DZ, yi_ / geo.f, sigma[a_b, 0] ** 2, sigma[a_b, 1] ** 2)
+    if len(ctl):
+        _through_the_controls(geo, survey, t, a_b, xb, zb, ctl, xc, zc, zO_raw0)
+    else:
+        t.img_x += t.d0
+        t.img_z += t.d1
+    return _standard_errors(geo, gb, a_b, t, DX, DZ, n_plates)
+
+
+def _point_sensitivities(geo, g, a, x, z):
+    """``y'`` (mm, along the line from S) and :func:`sensitivities` of the
+    alignment points ``g`` of alignments ``a`` at image coordinates ``x, z``."""
     S, O = geo.S, geo.O
     ZC = S[:, 2] + geo.dh
     y0_ = geo.O0[:, 1] + O[:, 1] - S[:, 1]
+    yi_ = geo.Y[g] + np.nan_to_num(geo.shift[g, 1]) - S[a, 1]
+    DX, DZ = sensitivities(geo.f, x, z, yi_, y0_[a], geo.O0[a, 2], S[a, 0], O[a, 0],
+                           ZC[a], O[a, 2])
+    return yi_, DX, DZ
 
-    def geom(g, a, x, z):
-        yi_ = geo.Y[g] + np.nan_to_num(geo.shift[g, 1]) - S[a, 1]
-        DX, DZ = sensitivities(f, x, z, yi_, y0_[a], geo.O0[a, 2], S[a, 0], O[a, 0],
-                               ZC[a], O[a, 2])
-        return yi_, DX, DZ
 
-    yi_, DX, DZ = geom(gb, a_b, xb, zb)
-    n = len(gb)
-    r = yi_ / f                                           # object mm per image mm
-    d0, d1 = sigma[a_b, 0] ** 2, sigma[a_b, 1] ** 2
-    sens_X = {u: DX.get(u, 0.0) for u in _BASE}
-    sens_Z = {u: DZ.get(u, 0.0) for u in _BASE}
-    img_x, img_z = d0.copy(), d1.copy()                   # the benchmark's own pointing
-    own_var_X = np.zeros(n)
-    own_var_Z = np.zeros(n)
-    if len(ctl):
-        a_c = ga[ctl]
-        Bc = _mat(image_basis(xc, zc, zO_raw0[a_c], f))
-        # normal matrices per alignment: N = sum_c Bc^T Bc + lam I
-        N = np.zeros((A, 2, 2))
-        for i, j in ((0, 0), (0, 1), (1, 1)):
-            N[:, i, j] = np.bincount(a_c, Bc[0][i] * Bc[0][j] + Bc[1][i] * Bc[1][j], A)
-        N[:, 1, 0] = N[:, 0, 1]
-        N[:, 0, 0] += lam
-        N[:, 1, 1] += lam
-        Ni = np.linalg.inv(N)[a_b]
-        Bi = _mat(image_basis(xb, zb, zO_raw0[a_b], f))
-        BiN = _mm(Bi, ((Ni[:, 0, 0], Ni[:, 0, 1]), (Ni[:, 1, 0], Ni[:, 1, 1])))
-        yc_, DXc, DZc = geom(ctl, a_c, xc, zc)
-        kc = f / yc_                                       # image mm per object mm, control
-        var_c = geo.shift_m[ctl] ** 2                      # [nc, 3]: across, along, up
-        # control slots: the j-th control of each alignment
-        order = np.argsort(a_c, kind="stable")
-        first = np.searchsorted(a_c[order], np.arange(A))
-        count = np.bincount(a_c, minlength=A)
-        msum = [[np.zeros(n), np.zeros(n)], [np.zeros(n), np.zeros(n)]]
-        for j in range(int(count.max())):
-            w = (count[a_b] > j).astype(float)
-            ci = order[np.minimum(first[a_b] + j, len(order) - 1)]          # control row
-            Bcj = tuple(tuple(Bc[p][q][ci] * w for q in range(2)) for p in range(2))
-            M = _mmT(BiN, Bcj)                                               # B_i N^-1 B_c^T
-            for p in range(2):
-                for q in range(2):
-                    msum[p][q] += M[p][q]
-            img_x += M[0][0] ** 2 * d0 + M[0][1] ** 2 * d1
-            img_z += M[1][0] ** 2 * d0 + M[1][1] ** 2 * d1
-            # the correction subtracts B_i theta; theta follows the control's predicted
-            # image shift, whose derivative is -(f/y_c') times the control's sensitivities
-            k = kc[ci]
-            for u in _BASE:
-                cx = DXc[u][ci] if u in DXc else 0.0
-                cz = DZc[u][ci] if u in DZc else 0.0
-                sens_X[u] = sens_X[u] - r * k * (M[0][0] * cx + M[0][1] * cz)
-                sens_Z[u] = sens_Z[u] - r * k * (M[1][0] * cx + M[1][1] * cz)
-            # the control's own shift: across (x), along (both), up (z)
-            vc = var_c[ci]
-            cy_x = M[0][0] * DXc["dy"][ci] + M[0][1] * DZc["dy"][ci]
-            cy_z = M[1][0] * DXc["dy"][ci] + M[1][1] * DZc["dy"][ci]
-            own_var_X += w * (r * k) ** 2 * (M[0][0] ** 2 * vc[:, 0] + cy_x ** 2 * vc[:, 1]
-                                             + M[0][1] ** 2 * vc[:, 2])
-            own_var_Z += w * (r * k) ** 2 * (M[1][0] ** 2 * vc[:, 0] + cy_z ** 2 * vc[:, 1]
-                                             + M[1][1] ** 2 * vc[:, 2])
-        # the target's pointing enters through every control: (I - sum M)
-        I_M = ((1 - msum[0][0], -msum[0][1]), (-msum[1][0], 1 - msum[1][1]))
-        img_x += I_M[0][0] ** 2 * d0 + I_M[0][1] ** 2 * d1
-        img_z += I_M[1][0] ** 2 * d0 + I_M[1][1] ** 2 * d1
-    else:
-        img_x += d0
-        img_z += d1
+class _Terms:
+    """The sums of :func:`apriori`, per benchmark: the sensitivities ``sens_X``,
+    ``sens_Z`` to the base shifts (orientation correction included), the
+    variance factors of the image errors ``img_x``, ``img_z`` (the benchmark's
+    own pointing, the controls', the target's; mm^2 per image px/pz variance
+    ``d0``, ``d1``) and the variances from the controls' own shifts
+    ``own_var_X``, ``own_var_Z``; ``r`` is object mm per image mm."""
+
+    def __init__(self, DX, DZ, r, d0, d1):
+        self.r, self.d0, self.d1 = r, d0, d1
+        self.sens_X = {u: DX.get(u, 0.0) for u in _BASE}
+        self.sens_Z = {u: DZ.get(u, 0.0) for u in _BASE}
+        self.img_x, self.img_z = d0.copy(), d1.copy()         # the benchmark's own pointing
+        self.own_var_X = np.zeros(len(r))
+        self.own_var_Z = np.zeros(len(r))
+
+
+def _orientation_normals(Bc, a_c, A):
+    """Normal matrices ``[A, 2, 2]`` of the orientation per alignment from its
+    controls' image bases: N = sum_c Bc^T Bc + lam I."""
+    lam = (OBS_SIGMA_MM / PRIOR_SIGMA_RAD) ** 2
+    N = np.zeros((A, 2, 2))
+    for i, j in ((0, 0), (0, 1), (1, 1)):
+        N[:, i, j] = np.bincount(a_c, Bc[0][i] * Bc[0][j] + Bc[1][i] * Bc[1][j], A)
+    N[:, 1, 0] = N[:, 0, 1]
+    N[:, 0, 0] += lam
+    N[:, 1, 1] += lam
+    return N
+
+
+def _through_the_controls(geo, survey, t, a_b, xb, zb, ctl, xc, zc, zO_raw0):
+    """Add to ``t`` what the orientation correction from the controls ``ctl``
+    brings: their pointings, their base sensitivities, their own shifts, the
+    target's pointing; slot by slot (the j-th control of every alignment)."""
+    f = geo.f
+    A = len(geo.E0)
+    n = len(a_b)
+    a_c = survey.ap_alignment[ctl]
+    Bc = _mat(image_basis(xc, zc, zO_raw0[a_c], f))
+    Ni = np.linalg.inv(_orientation_normals(Bc, a_c, A))[a_b]
+    Bi = _mat(image_basis(xb, zb, zO_raw0[a_b], f))
+    BiN = _mm(Bi, ((Ni[:, 0, 0], Ni[:, 0, 1]), (Ni[:, 1, 0], Ni[:, 1, 1])))
+    yc_, DXc, DZc = _point_sensitivities(geo, ctl, a_c, xc, zc)
+    kc = f / yc_                                       # image mm per object mm, control
+    var_c = geo.shift_m[ctl] ** 2                      # [nc, 3]: across, along, up
+    # control slots: the j-th control of each alignment
+    order = np.argsort(a_c, kind="stable")
+    first = np.searchsorted(a_c[order], np.arange(A))
+    count = np.bincount(a_c, minlength=A)
+    msum = [[np.zeros(n), np.zeros(n)], [np.zeros(n), np.zeros(n)]]
+    for j in range(int(count.max())):
+        w = (count[a_b] > j).astype(float)
+        ci = order[np.minimum(first[a_b] + j, len(order) - 1)]          # control row
+        Bcj = tuple(tuple(Bc[p][q][ci] * w for q in range(2)) for p in range(2))
+        M = _mmT(BiN, Bcj)                                               # B_i N^-1 B_c^T
+        for p in range(2):
+            for q in range(2):
+                msum[p][q] += M[p][q]
+        t.img_x += M[0][0] ** 2 * t.d0 + M[0][1] ** 2 * t.d1
+        t.img_z += M[1][0] ** 2 * t.d0 + M[1][1] ** 2 * t.d1
+        _control_slot(t, M, kc[ci], {u: v[ci] for u, v in DXc.items()},
+                      {u: v[ci] for u, v in DZc.items()}, var_c[ci], w)
+    # the target's pointing enters through every control: (I - sum M)
+    I_M = ((1 - msum[0][0], -msum[0][1]), (-msum[1][0], 1 - msum[1][1]))
+    t.img_x += I_M[0][0] ** 2 * t.d0 + I_M[0][1] ** 2 * t.d1
+    t.img_z += I_M[1][0] ** 2 * t.d0 + I_M[1][1] ** 2 * t.d1
+
+
+def _control_slot(t, M, k, DXc, DZc, vc, w):
+    """Add to ``t`` the base sensitivities and the own shift (variances ``vc``
+    ``[n, 3]``) of one control per benchmark (weight ``w``: 0 where the
+    alignment has no control in this slot); ``M`` = B_i N^-1 B_c^T, ``k`` image
+    mm per object mm at the control."""
+    r = t.r
+    # the correction subtracts B_i theta; theta follows the control's predicted
+    # image shift, whose derivative is -(f/y_c') times the control's sensitivities
+    for u in _BASE:
+        cx = DXc[u] if u in DXc else 0.0
+        cz = DZc[u] if u in DZc else 0.0
+        t.sens_X[u] = t.sens_X[u] - r * k * (M[0][0] * cx + M[0][1] * cz)
+        t.sens_Z[u] = t.sens_Z[u] - r * k * (M[1][0] * cx + M[1][1] * cz)
+    # the control's own shift: across (x), along (both), up (z)
+    cy_x = M[0][0] * DXc["dy"] + M[0][1] * DZc["dy"]
+    cy_z = M[1][0] * DXc["dy"] + M[1][1] * DZc["dy"]
+    t.own_var_X += w * (r * k) ** 2 * (M[0][0] ** 2 * vc[:, 0] + cy_x ** 2 * vc[:, 1]
+                                       + M[0][1] ** 2 * vc[:, 2])
+    t.own_var_Z += w * (r * k) ** 2 * (M[1][0] ** 2 * vc[:, 0] + cy_z ** 2 * vc[:, 1]
+                                       + M[1][1] ** 2 * vc[:, 2])
+
+
+def _standard_errors(geo, gb, a_b, t, DX, DZ, n_plates):
+    """mp_dX, mp_dZ (mm): the squares of ``t`` summed with the variances of the
+    base shifts and of the taped shift; the image part over the plates used."""
     vS, vO = geo.S_m[a_b] ** 2, geo.O_m[a_b] ** 2
     var_u = {"SX": vS[:, 0], "SY": vS[:, 1], "SZ": vS[:, 2],
              "OX": vO[:, 0], "OY": vO[:, 1], "OZ": vO[:, 2]}
     var_dy = geo.shift_m[gb, 1] ** 2
-    var_X = sum(sens_X[u] ** 2 * var_u[u] for u in _BASE) + DX["dy"] ** 2 * var_dy + own_var_X
-    var_Z = sum(sens_Z[u] ** 2 * var_u[u] for u in _BASE) + DZ["dy"] ** 2 * var_dy + own_var_Z
+    var_X = (sum(t.sens_X[u] ** 2 * var_u[u] for u in _BASE) + DX["dy"] ** 2 * var_dy
+             + t.own_var_X)
+    var_Z = (sum(t.sens_Z[u] ** 2 * var_u[u] for u in _BASE) + DZ["dy"] ** 2 * var_dy
+             + t.own_var_Z)
     m = np.maximum(n_plates, 1)
-    var_X = var_X + r ** 2 * img_x / m
-    var_Z = var_Z + r ** 2 * img_z / m
+    var_X = var_X + t.r ** 2 * t.img_x / m
+    var_Z = var_Z + t.r ** 2 * t.img_z / m
     return np.sqrt(var_X), np.sqrt(var_Z)
