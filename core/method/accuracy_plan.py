@@ -80,27 +80,51 @@ def plan(focal_length_mm, station, target, E, N, H, *, instrument_height_m=1.5,
         ``offset_m`` (ground, right of S->O positive).
     """
     E, N, H = (np.atleast_1d(np.asarray(v, float)) for v in (E, N, H))
-    n = len(E)
-    ids = [f"B{i + 1}" for i in range(n)]
+    ids = [f"B{i + 1}" for i in range(len(E))]
+    controls = [] if control is None else [ids[int(control)]]
     mc = m_plan_mm if m_control_mm is None else m_control_mm
+    along, offset = _along_and_offset(station, target, E, N, grid_scale)
+    m_along = np.abs(along) * 1000.0 / float(taping_ratio)
+    tables = _planned_tables(station, target, E, N, H, ids, controls,
+                             (m_plan_mm, m_H_mm, mc), m_along, n_plates)
+    meta = _planned_metadata(focal_length_mm, controls, instrument_height_m, method,
+                             sigma_parallax_mm)
+    survey = build_survey(meta, tables, source="accuracy plan")
+    res = reduce_survey(survey, grid_scale=grid_scale)
+    mp_dX = np.array(res.columns["mp_dX_mm"][2:], dtype=float)
+    mp_dZ = np.array(res.columns["mp_dZ_mm"][2:], dtype=float)
+    if control is not None:
+        mp_dX[int(control)] = mp_dZ[int(control)] = np.nan
+    return dict(mp_dX_mm=mp_dX, mp_dZ_mm=mp_dZ, m_along_mm=m_along, distance_m=along,
+                offset_m=offset)
+
+
+def _along_and_offset(station, target, E, N, grid_scale):
+    """Ground distances (m) of the planned benchmarks along S -> O from S and
+    across it (right positive)."""
+    az = np.arctan2(target[0] - station[0], target[1] - station[1])
+    k = float(np.atleast_1d(grid_scale)[0])
+    along = ((E - station[0]) * np.sin(az) + (N - station[1]) * np.cos(az)) / k
+    offset = ((E - station[0]) * np.cos(az) - (N - station[1]) * np.sin(az)) / k
+    return along, offset
+
+
+def _planned_tables(station, target, E, N, H, ids, controls, m_geodetic, m_along, n_plates):
+    """The four tables of the planned survey: benchmarks (S, O, ``ids``), zero
+    geodetic shifts of S, O and the control with their standard errors
+    ``m_geodetic`` (plan, height, control; mm), zero taped shifts (``m_along``,
+    mm), zero pointings of O and the benchmarks in both passes on every plate."""
+    n = len(ids)
+    m_plan_mm, m_H_mm, mc = m_geodetic
     rows = [["S", "P", "", station[0], station[1], station[2]],
             ["O", "P", "", target[0], target[1], target[2]]]
     rows += [[ids[i], "P", "A", E[i], N[i], H[i]] for i in range(n)]
     bench = RawTable.from_rows("planned benchmarks", ["id", "profile", "alignment", "E_m",
                                                       "N_m", "H_m"], rows)
     geo_rows = [["S", 0.0, 0.0, 0.0, m_plan_mm, m_H_mm], ["O", 0.0, 0.0, 0.0, m_plan_mm, m_H_mm]]
-    controls = []
-    if control is not None:
-        controls = [ids[int(control)]]
-        geo_rows.append([controls[0], 0.0, 0.0, 0.0, mc, mc])
+    geo_rows += [[c, 0.0, 0.0, 0.0, mc, mc] for c in controls]
     geod = RawTable.from_rows("planned geodetic", ["id", "dE_mm", "dN_mm", "dH_mm",
                                                    "m_plan_mm", "m_H_mm"], geo_rows)
-    # along-line distance from S (ground) for the taping error
-    az = np.arctan2(target[0] - station[0], target[1] - station[1])
-    k = float(np.atleast_1d(grid_scale)[0])
-    along = ((E - station[0]) * np.sin(az) + (N - station[1]) * np.cos(az)) / k
-    offset = ((E - station[0]) * np.cos(az) - (N - station[1]) * np.sin(az)) / k
-    m_along = np.abs(along) * 1000.0 / float(taping_ratio)
     tap = RawTable.from_rows("planned taping", ["id", "d_along_mm", "m_along_mm"],
                              [[ids[i], 0.0, m_along[i]] for i in range(n)])
     points = ["O"] + ids
@@ -108,7 +132,14 @@ def plan(focal_length_mm, station, target, E, N, H, *, instrument_height_m=1.5,
            for p in range(1, int(n_plates) + 1) for pid in points for ps in ("F", "B")]
     parallaxes = RawTable.from_rows("planned pointings", ["alignment", "plate", "id", "pass",
                                                           "x_mm", "z_mm", "px_mm", "pz_mm"], par)
-    meta = {"format": "profileshift/1", "name": "accuracy plan", "crs": "planned",
+    return {"benchmarks": bench, "geodetic": geod, "taping": tap, "parallaxes": parallaxes}
+
+
+def _planned_metadata(focal_length_mm, controls, instrument_height_m, method,
+                      sigma_parallax_mm):
+    """The ``survey.toml`` metadata of the planned survey: one profile, one
+    alignment S -> O, the pointing precision as ``options.parallax_sigma_mm``."""
+    return {"format": "profileshift/1", "name": "accuracy plan", "crs": "planned",
             "epochs": {"reference": "2000-01-01", "current": "2000-01-02"},
             "camera": {"focal_length_mm": float(focal_length_mm)},
             "profile": [{"id": "P", "common_line": ["S", "O"]}],
@@ -118,15 +149,6 @@ def plan(focal_length_mm, station, target, E, N, H, *, instrument_height_m=1.5,
                            "instrument_height_change_mm": 0.0}],
             "options": {"pass_tolerance_mm": 1.0, "method": method,
                         "parallax_sigma_mm": float(sigma_parallax_mm)}}
-    survey = build_survey(meta, {"benchmarks": bench, "geodetic": geod, "taping": tap,
-                                 "parallaxes": parallaxes}, source="accuracy plan")
-    res = reduce_survey(survey, grid_scale=grid_scale)
-    mp_dX = np.array(res.columns["mp_dX_mm"][2:], dtype=float)
-    mp_dZ = np.array(res.columns["mp_dZ_mm"][2:], dtype=float)
-    if control is not None:
-        mp_dX[int(control)] = mp_dZ[int(control)] = np.nan
-    return dict(mp_dX_mm=mp_dX, mp_dZ_mm=mp_dZ, m_along_mm=m_along, distance_m=along,
-                offset_m=offset)
 
 
 def plan_controls(focal_length_mm, station, target, E, N, H, progress=None, **kw):
