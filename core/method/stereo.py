@@ -257,32 +257,47 @@ def intersect_stereopair(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, alpha1=0.0,
     d1, d2 = np.broadcast_arrays(d1, d2)
     B = np.asarray(base_m, dtype=float)
     if method == "left":
-        N = B * d2[..., 1] / (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
-        P = N[..., None] * d1
-        if return_gap:
-            Q = P - np.stack(np.broadcast_arrays(B, 0.0, 0.0), axis=-1)
-            cr = np.cross(Q, d2)
-            gap = np.linalg.norm(cr, axis=-1) / np.linalg.norm(d2, axis=-1)
+        P, gap = _intersect_left(d1, d2, B, return_gap)
     elif method == "midpoint":
-        # minimise |s d1 - (b + t d2)|^2, b = (B, 0, 0)
-        a = np.einsum("...i,...i", d1, d1)
-        bb = np.einsum("...i,...i", d1, d2)
-        c = np.einsum("...i,...i", d2, d2)
-        d = -B * d1[..., 0]
-        e = -B * d2[..., 0]
-        den = a * c - bb * bb
-        s = (bb * e - c * d) / den
-        t = (a * e - bb * d) / den
-        P1 = s[..., None] * d1
-        P2 = t[..., None] * d2
-        P2 = P2 + np.stack(np.broadcast_arrays(B + 0 * t, 0 * t, 0 * t), axis=-1)
-        P = 0.5 * (P1 + P2)
-        if return_gap:
-            gap = np.linalg.norm(P1 - P2, axis=-1)
+        P, gap = _intersect_midpoint(d1, d2, B, return_gap)
     else:
         raise ValueError(f"method must be 'midpoint' or 'left', not {method!r}")
     out = (P[..., 0], P[..., 1], P[..., 2])
     return out + (gap,) if return_gap else out
+
+
+def _intersect_left(d1, d2, B, return_gap):
+    """Blyumin's N-form: the point ``(..., 3)`` on the left ray (directions ``d1``
+    from the origin) whose horizontal projection lies on the right ray's
+    (``d2`` from ``(B, 0, 0)``); with ``return_gap`` its distance from the
+    right ray (else None)."""
+    N = B * d2[..., 1] / (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
+    P = N[..., None] * d1
+    if not return_gap:
+        return P, None
+    Q = P - np.stack(np.broadcast_arrays(B, 0.0, 0.0), axis=-1)
+    cr = np.cross(Q, d2)
+    return P, np.linalg.norm(cr, axis=-1) / np.linalg.norm(d2, axis=-1)
+
+
+def _intersect_midpoint(d1, d2, B, return_gap):
+    """The least-squares point ``(..., 3)`` of the rays ``d1`` from the origin
+    and ``d2`` from ``(B, 0, 0)``: midway along their common perpendicular;
+    with ``return_gap`` the length of that perpendicular (else None)."""
+    # minimise |s d1 - (b + t d2)|^2, b = (B, 0, 0)
+    a = np.einsum("...i,...i", d1, d1)
+    bb = np.einsum("...i,...i", d1, d2)
+    c = np.einsum("...i,...i", d2, d2)
+    d = -B * d1[..., 0]
+    e = -B * d2[..., 0]
+    den = a * c - bb * bb
+    s = (bb * e - c * d) / den
+    t = (a * e - bb * d) / den
+    P1 = s[..., None] * d1
+    P2 = t[..., None] * d2
+    P2 = P2 + np.stack(np.broadcast_arrays(B + 0 * t, 0 * t, 0 * t), axis=-1)
+    P = 0.5 * (P1 + P2)
+    return P, (np.linalg.norm(P1 - P2, axis=-1) if return_gap else None)
 
 
 def intersect_stereopair_approx(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *,
@@ -403,38 +418,8 @@ def stereopair_accuracy(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, m_B=0.0,
     if parallax:
         sig["p"] = m_p
         del sig["x2"]
-
-    def run(g):
-        x2v = g["x1"] - g["p"] if parallax else g["x2"]
-        return np.stack(intersect_stereopair(
-            g["x1"], g["z1"], x2v, g["z2"], g["B"], g["f1"], g["f2"],
-            alpha1=g["alpha1"], alpha2=g["alpha2"], Fx1=g["Fx1"], Fz1=g["Fz1"],
-            Fx2=g["Fx2"], Fz2=g["Fz2"], convergence=convergence,
-            method=method), axis=-1)
-
-    if parallax:
         geo["p"] = geo["x1"] - geo.pop("x2")
-    cov = 0.0
-    terms = {}
-    for name, s in sig.items():
-        if np.all(np.asarray(s) == 0) and not return_terms:
-            continue
-        if name == "B":
-            h = 1e-6 * np.abs(geo["B"])
-        elif name.startswith("alpha"):
-            h = np.full_like(fscale, 1e-6)
-        else:
-            h = 1e-7 * fscale
-        gp = dict(geo)
-        gm = dict(geo)
-        gp[name] = geo[name] + h
-        gm[name] = geo[name] - h
-        J = (run(gp) - run(gm)) / (2 * h)[..., None] * s
-        terms[name] = tuple(np.abs(J[..., i]) for i in range(3))
-        cov = cov + J[..., :, None] * J[..., None, :]
-    if np.ndim(cov) == 0:  # every source had zero error
-        shape = np.broadcast_shapes(*(np.shape(v) for v in geo.values()))
-        cov = np.zeros(shape + (3, 3))
+    cov, terms = _propagate(geo, sig, fscale, parallax, convergence, method, return_terms)
     m = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
     out = (m[..., 0], m[..., 1], m[..., 2])
     if return_cov:
@@ -442,6 +427,54 @@ def stereopair_accuracy(x1, z1, x2, z2, base_m, f1_mm, f2_mm, *, m_B=0.0,
     if return_terms:
         out = out + (terms,)
     return out
+
+
+def _propagate(geo, sig, fscale, parallax, convergence, method, all_terms):
+    """Covariance ``(..., 3, 3)`` (m^2) of X, Y, Z from the independent errors
+    ``sig`` of the inputs ``geo``, and each source's ``(m_X, m_Y, m_Z)``
+    (sources of zero error skipped unless ``all_terms``)."""
+    cov = 0.0
+    terms = {}
+    for name, s in sig.items():
+        if np.all(np.asarray(s) == 0) and not all_terms:
+            continue
+        J = _scaled_derivative(geo, name, s, _step(name, geo, fscale), parallax,
+                               convergence, method)
+        terms[name] = tuple(np.abs(J[..., i]) for i in range(3))
+        cov = cov + J[..., :, None] * J[..., None, :]
+    if np.ndim(cov) == 0:  # every source had zero error
+        shape = np.broadcast_shapes(*(np.shape(v) for v in geo.values()))
+        cov = np.zeros(shape + (3, 3))
+    return cov, terms
+
+
+def _step(name, geo, fscale):
+    """Step of the central difference by input ``name``: 1e-6 of the base, 1e-6
+    rad for a roll, 1e-7 of f1 + f2 (mm) for a principal distance or an image
+    coordinate."""
+    if name == "B":
+        return 1e-6 * np.abs(geo["B"])
+    if name.startswith("alpha"):
+        return np.full_like(fscale, 1e-6)
+    return 1e-7 * fscale
+
+
+def _scaled_derivative(geo, name, s, h, parallax, convergence, method):
+    """d(X, Y, Z)/d ``name`` times its standard error ``s`` (m), ``(..., 3)``, by
+    central differences of :func:`intersect_stereopair` at the inputs ``geo``
+    (with ``p`` instead of ``x2`` when ``parallax``)."""
+    def run(g):
+        x2v = g["x1"] - g["p"] if parallax else g["x2"]
+        return np.stack(intersect_stereopair(
+            g["x1"], g["z1"], x2v, g["z2"], g["B"], g["f1"], g["f2"],
+            alpha1=g["alpha1"], alpha2=g["alpha2"], Fx1=g["Fx1"], Fz1=g["Fz1"],
+            Fx2=g["Fx2"], Fz2=g["Fz2"], convergence=convergence,
+            method=method), axis=-1)
+    gp = dict(geo)
+    gm = dict(geo)
+    gp[name] = geo[name] + h
+    gm[name] = geo[name] - h
+    return (run(gp) - run(gm)) / (2 * h)[..., None] * s
 
 
 def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
@@ -513,50 +546,72 @@ def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
     N = B / p
     Y = N * f
     q = x1 * x1 + x2 * x2
-    zero = 0.0 * N
     if form == "printed":
         if m_p is None:
             raise ValueError("form='printed' needs m_p (the printed form "
                              "measures the x-parallax)")
-        t = {"x": (N * m_x, zero, zero),
-             "p": (N * x1 * m_p / p, N * f * m_p / p, N * z * m_p / p),
-             "Fx": (N * math.sqrt(5.0) * m_Fx, N * f * math.sqrt(2.0) * m_Fx / p,
-                    N * z * math.sqrt(2.0) * m_Fx / p),
-             "z": (zero, zero, N * m_z),
-             "Fz": (zero, zero, N * m_Fz)}
+        t = _printed_terms(x1, z, p, N, f, m_x, m_z, m_p, m_Fx, m_Fz)
     elif form in ("full", "simplified"):
-        t = {}
-        if m_p is None:
-            t["x"] = (N * m_x * np.sqrt(q) / np.abs(p),
-                      N * f * m_x * math.sqrt(2.0) / np.abs(p),
-                      N * np.abs(z) * m_x * math.sqrt(2.0) / np.abs(p))
-        else:
-            t["x"] = (N * m_x, zero, zero)
-            t["p"] = (N * np.abs(x1) * m_p / np.abs(p), N * f * m_p / np.abs(p),
-                      N * np.abs(z) * m_p / np.abs(p))
-        t["z"] = (zero, zero, N * m_z)
-        t["Fx"] = (N * m_Fx * np.sqrt(q) / np.abs(p),
-                   N * f * m_Fx * math.sqrt(2.0) / np.abs(p),
-                   N * np.abs(z) * m_Fx * math.sqrt(2.0) / np.abs(p))
-        t["Fz"] = (zero, zero, N * m_Fz)
+        t = _rederived_terms(x1, z, p, N, f, q, m_x, m_z, m_p, m_Fx, m_Fz)
         if form == "full":
-            X, Z = N * x1, N * z
-            t["B"] = (np.abs(X) * m_B / B, Y * m_B / B, np.abs(Z) * m_B / B)
-            t["f"] = (math.sqrt(2.0) * N * np.abs(x1 * x2) * m_f / (f * np.abs(p)),
-                      N * m_f * np.sqrt(q) / np.abs(p),
-                      math.sqrt(2.0) * N * np.abs(z * x2) * m_f / (f * np.abs(p)))
-            t["alpha"] = (N * np.abs(z) * m_alpha * np.sqrt(q) / np.abs(p),
-                          math.sqrt(2.0) * N * f * np.abs(z) * m_alpha / np.abs(p),
-                          N * m_alpha * np.sqrt((z * z / p + x1) ** 2
-                                                + (z * z / p) ** 2))
+            t.update(_base_focal_roll_terms(x1, z, x2, p, N, B, Y, f, q, m_B, m_f, m_alpha))
     else:
         raise ValueError(f"form must be 'full', 'simplified' or 'printed', "
                          f"not {form!r}")
     t = {k: tuple(np.abs(np.broadcast_to(c, N.shape)) for c in v)
          for k, v in t.items()}
-    m = [np.sqrt(sum(v[i] ** 2 for v in t.values())) for i in range(3)]
-    out = tuple(m)
+    out = _root_sum_of_squares(t)
     return out + (t,) if return_terms else out
+
+
+def _root_sum_of_squares(terms):
+    """(m_X, m_Y, m_Z): the root of the sum of the squared terms of every source."""
+    return tuple(np.sqrt(sum(v[i] ** 2 for v in terms.values())) for i in range(3))
+
+
+def _printed_terms(x1, z, p, N, f, m_x, m_z, m_p, m_Fx, m_Fz):
+    """Terms ``source -> (m_X, m_Y, m_Z)`` of the printed practical form of (7)."""
+    zero = 0.0 * N
+    return {"x": (N * m_x, zero, zero),
+            "p": (N * x1 * m_p / p, N * f * m_p / p, N * z * m_p / p),
+            "Fx": (N * math.sqrt(5.0) * m_Fx, N * f * math.sqrt(2.0) * m_Fx / p,
+                   N * z * math.sqrt(2.0) * m_Fx / p),
+            "z": (zero, zero, N * m_z),
+            "Fz": (zero, zero, N * m_Fz)}
+
+
+def _rederived_terms(x1, z, p, N, f, q, m_x, m_z, m_p, m_Fx, m_Fz):
+    """Terms of the image coordinates, the parallax and the corrections of the
+    re-derived (7) (``q = x1^2 + x2^2``; ``m_p=None``: x2 measured with m_x)."""
+    zero = 0.0 * N
+    t = {}
+    if m_p is None:
+        t["x"] = (N * m_x * np.sqrt(q) / np.abs(p),
+                  N * f * m_x * math.sqrt(2.0) / np.abs(p),
+                  N * np.abs(z) * m_x * math.sqrt(2.0) / np.abs(p))
+    else:
+        t["x"] = (N * m_x, zero, zero)
+        t["p"] = (N * np.abs(x1) * m_p / np.abs(p), N * f * m_p / np.abs(p),
+                  N * np.abs(z) * m_p / np.abs(p))
+    t["z"] = (zero, zero, N * m_z)
+    t["Fx"] = (N * m_Fx * np.sqrt(q) / np.abs(p),
+               N * f * m_Fx * math.sqrt(2.0) / np.abs(p),
+               N * np.abs(z) * m_Fx * math.sqrt(2.0) / np.abs(p))
+    t["Fz"] = (zero, zero, N * m_Fz)
+    return t
+
+
+def _base_focal_roll_terms(x1, z, x2, p, N, B, Y, f, q, m_B, m_f, m_alpha):
+    """The terms of the base, the principal distances and the rolls that the
+    full form (3)-(5) adds to :func:`_rederived_terms`."""
+    X, Z = N * x1, N * z
+    return {"B": (np.abs(X) * m_B / B, Y * m_B / B, np.abs(Z) * m_B / B),
+            "f": (math.sqrt(2.0) * N * np.abs(x1 * x2) * m_f / (f * np.abs(p)),
+                  N * m_f * np.sqrt(q) / np.abs(p),
+                  math.sqrt(2.0) * N * np.abs(z * x2) * m_f / (f * np.abs(p))),
+            "alpha": (N * np.abs(z) * m_alpha * np.sqrt(q) / np.abs(p),
+                      math.sqrt(2.0) * N * f * np.abs(z) * m_alpha / np.abs(p),
+                      N * m_alpha * np.sqrt((z * z / p + x1) ** 2 + (z * z / p) ** 2))}
 
 
 # -- georeferencing -----------------------------------------------------------
@@ -657,6 +712,48 @@ def _finite(name, v):
         raise SurveyError(f"{name} must be a finite number, got {v!r}")
 
 
+def _check_configuration(cfg):
+    """SurveyError unless the base and the principal distances are > 0 and the
+    orientation of the table's configuration is finite."""
+    for k in ("base_m", "f1_mm", "f2_mm"):
+        _positive(k, cfg.get(k))
+    for k in ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2", "convergence",
+              "x01_mm", "z01_mm", "x02_mm", "z02_mm"):
+        if k in cfg:
+            _finite(k, cfg[k])
+
+
+def _check_georeferencing(station, base_azimuth_deg, instrument_height_m, grid_scale):
+    """SurveyError unless the grid scale is > 0, the instrument height finite
+    and a station comes as finite E, N, H with a finite base azimuth."""
+    _finite("grid_scale", grid_scale)
+    _positive("grid_scale", grid_scale)
+    _finite("instrument_height_m", instrument_height_m)
+    if station is None:
+        return
+    if len(station) != 3:
+        raise SurveyError("the station needs E, N and H")
+    for k, v in zip(("station E", "station N", "station H"), station):
+        _finite(k, v)
+    if base_azimuth_deg is None:
+        raise SurveyError("the base azimuth is needed with the station")
+    _finite("base azimuth", base_azimuth_deg)
+
+
+def _intersect_in_front(table):
+    """X, Y, Z and the ray gap (m) of every row of ``table``; the table's error
+    naming the first row whose rays do not meet in front of the cameras."""
+    X, Y, Z, gap = intersect_table(table, return_gap=True)
+    bad = np.flatnonzero(~(np.isfinite(X) & np.isfinite(Y) & np.isfinite(Z)) | (Y <= 0))
+    if bad.size:
+        i = int(bad[0])
+        raise table.error(
+            f"point {table.ids[i]!r}: the rays do not meet in front of the "
+            f"cameras (Y = {Y[i]:.6g} m, x-parallax x1 - x2 = "
+            f"{table.x1_mm[i] - table.x2_mm[i]:.6g} mm; expected > 0)", i, None)
+    return X, Y, Z, gap
+
+
 def stereopair_results(table, *, m_B=None, m_f=DEFAULT_PRECISIONS["m_f"],
                        m_x=DEFAULT_PRECISIONS["m_x"], m_z=DEFAULT_PRECISIONS["m_z"],
                        m_p=None, m_alpha=0.0, m_Fx=0.0, m_Fz=0.0, station=None,
@@ -698,12 +795,7 @@ def stereopair_results(table, *, m_B=None, m_f=DEFAULT_PRECISIONS["m_f"],
         meet in front of the cameras.
     """
     cfg = dict(table.config)
-    for k in ("base_m", "f1_mm", "f2_mm"):
-        _positive(k, cfg.get(k))
-    for k in ("alpha1", "alpha2", "Fx1", "Fz1", "Fx2", "Fz2", "convergence",
-              "x01_mm", "z01_mm", "x02_mm", "z02_mm"):
-        if k in cfg:
-            _finite(k, cfg[k])
+    _check_configuration(cfg)
     if m_B is None:
         m_B = DEFAULT_PRECISIONS["m_B_ratio"] * cfg["base_m"]
     prec = dict(m_B=m_B, m_f=m_f, m_x=m_x, m_z=m_z, m_alpha=m_alpha, m_Fx=m_Fx,
@@ -713,27 +805,9 @@ def stereopair_results(table, *, m_B=None, m_f=DEFAULT_PRECISIONS["m_f"],
     for k, v in prec.items():
         if v is None or not math.isfinite(v) or v < 0:
             raise SurveyError(f"{k} must be a number >= 0, got {v!r}")
-    _finite("grid_scale", grid_scale)
-    _positive("grid_scale", grid_scale)
-    _finite("instrument_height_m", instrument_height_m)
-    if station is not None:
-        if len(station) != 3:
-            raise SurveyError("the station needs E, N and H")
-        for k, v in zip(("station E", "station N", "station H"), station):
-            _finite(k, v)
-        if base_azimuth_deg is None:
-            raise SurveyError("the base azimuth is needed with the station")
-        _finite("base azimuth", base_azimuth_deg)
+    _check_georeferencing(station, base_azimuth_deg, instrument_height_m, grid_scale)
     with np.errstate(divide="ignore", invalid="ignore"):
-        X, Y, Z, gap = intersect_table(table, return_gap=True)
-        bad = np.flatnonzero(~(np.isfinite(X) & np.isfinite(Y) & np.isfinite(Z))
-                             | (Y <= 0))
-        if bad.size:
-            i = int(bad[0])
-            raise table.error(
-                f"point {table.ids[i]!r}: the rays do not meet in front of the "
-                f"cameras (Y = {Y[i]:.6g} m, x-parallax x1 - x2 = "
-                f"{table.x1_mm[i] - table.x2_mm[i]:.6g} mm; expected > 0)", i, None)
+        X, Y, Z, gap = _intersect_in_front(table)
         acc = {k: cfg[k] for k in _ACCURACY_KEYS if k in cfg}
         mX, mY, mZ = stereopair_accuracy(
             table.x1_mm, table.z1_mm, table.x2_mm, table.z2_mm, cfg["base_m"],
