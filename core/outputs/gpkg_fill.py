@@ -371,21 +371,7 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
     n = coords.shape[0]
     con = sqlite3.connect(path, isolation_level=None)
     try:
-        try:
-            geo = con.execute("SELECT column_name, srs_id FROM gpkg_geometry_columns "
-                              "WHERE lower(table_name) = lower(?)", (table,)).fetchone()
-            info = con.execute("PRAGMA table_info(%s)" % _quote(table)).fetchall()
-        except sqlite3.Error as e:
-            raise GpkgFillError(str(e)) from None
-        if geo is None or not info:
-            raise GpkgFillError("%s has no feature table %r" % (path, table))
-        gcol, srs_id = geo
-        present = {r[1].lower(): r[1] for r in info}
-        pk = [r[1] for r in info if r[5]]
-        missing = [c for c in names if c.lower() not in present]
-        if missing or len(pk) != 1:
-            raise GpkgFillError("table %r lacks the columns %s" % (table, ", ".join(missing)
-                                                                  or "(primary key)"))
+        gcol, srs_id, pk = _table_layout(con, path, table, names)
         con.execute("BEGIN IMMEDIATE")
         try:
             if con.execute("SELECT count(*) FROM %s" % _quote(table)).fetchone()[0]:
@@ -398,41 +384,13 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
             for name, _ in triggers:
                 con.execute("DROP TRIGGER %s" % _quote(name))
             blobs, env = geometry_blobs(coords, kind, srs_id)
-            binding = [_binding(columns[c]) for c in names]
-            # a constant column is a literal of the statement; a float literal
-            # only when SQLite reads it back bit for bit
-            floats = [(j, b[2]) for j, b in enumerate(binding) if b[2] is not None]
-            if floats:
-                back = con.execute("SELECT " + ", ".join(binding[j][0] for j, _ in floats)
-                                   ).fetchone()
-                for (j, v), b in zip(floats, back):
-                    if not (isinstance(b, float) and
-                            np.float64(b).view(np.int64) == np.float64(v).view(np.int64)):
-                        binding[j] = (None, [v] * n, None)
-            values = [v for lit, v, _ in binding if lit is None]
-            fids = range(1, n + 1)
-            sql = "INSERT INTO %s (%s) VALUES (%s)" % (
-                _quote(table), ", ".join(_quote(c) for c in [pk[0], gcol] + list(names)),
-                ", ".join(["?", "?"] + [lit or "?" for lit, _, _ in binding]))
+            binding = _bindings(con, columns, names, n)
+            _insert_rows(con, table, [pk, gcol] + list(names), binding, blobs, progress)
             ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
-            for start in range(0, n, CHUNK):
-                stop = min(n, start + CHUNK)
-                con.executemany(sql, zip(fids[start:stop], blobs[start:stop],
-                                         *[v[start:stop] for v in values]))
-                if progress is not None:
-                    progress(0.9 * stop / n)
             if has_rtree and ok.any():
                 idx = np.flatnonzero(ok)
                 _write_rtree(con, rtree, idx + 1, env[idx])
-            ext = ((float(env[ok, 0].min()), float(env[ok, 2].min()), float(env[ok, 1].max()),
-                    float(env[ok, 3].max())) if ok.any() else (None, None, None, None))
-            con.execute("UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ?, "
-                        "last_change = strftime('%Y-%m-%dT%H:%M:%fZ', 'now') "
-                        "WHERE lower(table_name) = lower(?)", ext + (table,))
-            if con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
-                           "name = 'gpkg_ogr_contents'").fetchone():
-                con.execute("UPDATE gpkg_ogr_contents SET feature_count = ? "
-                            "WHERE lower(table_name) = lower(?)", (n, table))
+            _update_contents(con, table, env, ok, n)
             for _, trigger_sql in triggers:
                 con.execute(trigger_sql)
             con.execute("COMMIT")
@@ -444,3 +402,70 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
     if progress is not None:
         progress(1.0)
     return n
+
+
+def _table_layout(con, path, table, names):
+    """The geometry column, its ``srs_id`` and the primary key of ``table``;
+    :class:`GpkgFillError` if it is no feature table or lacks one of ``names``."""
+    try:
+        geo = con.execute("SELECT column_name, srs_id FROM gpkg_geometry_columns "
+                          "WHERE lower(table_name) = lower(?)", (table,)).fetchone()
+        info = con.execute("PRAGMA table_info(%s)" % _quote(table)).fetchall()
+    except sqlite3.Error as e:
+        raise GpkgFillError(str(e)) from None
+    if geo is None or not info:
+        raise GpkgFillError("%s has no feature table %r" % (path, table))
+    gcol, srs_id = geo
+    present = {r[1].lower(): r[1] for r in info}
+    pk = [r[1] for r in info if r[5]]
+    missing = [c for c in names if c.lower() not in present]
+    if missing or len(pk) != 1:
+        raise GpkgFillError("table %r lacks the columns %s" % (table, ", ".join(missing)
+                                                              or "(primary key)"))
+    return gcol, srs_id, pk[0]
+
+
+def _bindings(con, columns, names, n):
+    """:func:`_binding` of each of ``names``; a constant column is a literal of
+    the statement, a float literal only when SQLite reads it back bit for bit
+    (else its ``n`` values are bound)."""
+    binding = [_binding(columns[c]) for c in names]
+    floats = [(j, b[2]) for j, b in enumerate(binding) if b[2] is not None]
+    if floats:
+        back = con.execute("SELECT " + ", ".join(binding[j][0] for j, _ in floats)).fetchone()
+        for (j, v), b in zip(floats, back):
+            if not (isinstance(b, float) and
+                    np.float64(b).view(np.int64) == np.float64(v).view(np.int64)):
+                binding[j] = (None, [v] * n, None)
+    return binding
+
+
+def _insert_rows(con, table, sql_columns, binding, blobs, progress):
+    """INSERT the rows (fid 1..n, geometry blob, the bound columns) in chunks of
+    :data:`CHUNK`, calling ``progress`` up to 0.9 after each."""
+    n = len(blobs)
+    values = [v for lit, v, _ in binding if lit is None]
+    fids = range(1, n + 1)
+    sql = "INSERT INTO %s (%s) VALUES (%s)" % (
+        _quote(table), ", ".join(_quote(c) for c in sql_columns),
+        ", ".join(["?", "?"] + [lit or "?" for lit, _, _ in binding]))
+    for start in range(0, n, CHUNK):
+        stop = min(n, start + CHUNK)
+        con.executemany(sql, zip(fids[start:stop], blobs[start:stop],
+                                 *[v[start:stop] for v in values]))
+        if progress is not None:
+            progress(0.9 * stop / n)
+
+
+def _update_contents(con, table, env, ok, n):
+    """The extent and ``last_change`` of ``table`` in ``gpkg_contents``, its
+    feature count in GDAL's ``gpkg_ogr_contents`` (if present)."""
+    ext = ((float(env[ok, 0].min()), float(env[ok, 2].min()), float(env[ok, 1].max()),
+            float(env[ok, 3].max())) if ok.any() else (None, None, None, None))
+    con.execute("UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ?, "
+                "last_change = strftime('%Y-%m-%dT%H:%M:%fZ', 'now') "
+                "WHERE lower(table_name) = lower(?)", ext + (table,))
+    if con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                   "name = 'gpkg_ogr_contents'").fetchone():
+        con.execute("UPDATE gpkg_ogr_contents SET feature_count = ? "
+                    "WHERE lower(table_name) = lower(?)", (n, table))
