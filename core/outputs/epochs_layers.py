@@ -68,16 +68,24 @@ def epoch_layer_tables(res, exaggeration=None):
     :data:`EPOCH_LAYER_NAMES`, plus ``"exaggeration"`` (float).  ``coords`` is
     (n, 2) for points, (n, 2, 2) for lines.
     """
-    s, v = res.series, res.velocities
+    s = res.series
     E, N = np.asarray(s["E_m"], float), np.asarray(s["N_m"], float)
     dE, dN = np.asarray(s["dE_mm"], float), np.asarray(s["dN_mm"], float)
     dh = np.hypot(dE, dN)
     if exaggeration is None:
         exaggeration = L.choose_exaggeration(E, N, dh)
     x = float(exaggeration)
-    out = {"exaggeration": x}
+    cols = _series_columns(res, E, N, dE, dN, dh, x)
+    return {"exaggeration": x,
+            "series": (cols, np.column_stack([E, N])),
+            "series_vectors": _series_vectors(cols, E, N, dE, dN, x),
+            "velocities": _velocities(res)}
 
-    # ---- series: every benchmark at every epoch ---------------------------
+
+def _series_columns(res, E, N, dE, dN, dh, x):
+    """``series``: every benchmark at every epoch, with the dates as date-times,
+    the horizontal shift, its azimuth and the exaggerated vector tip."""
+    s = res.series
     epochs = [e["id"] for e in res.meta["epochs"]]
     dates = [e["date"] for e in res.meta["epochs"]]
     following = dict(zip(epochs, dates[1:] + [""]))
@@ -92,19 +100,25 @@ def epoch_layer_tables(res, exaggeration=None):
     cols["exaggeration"] = np.full(len(E), x)
     cols["E_tip_m"], cols["N_tip_m"] = Et, Nt
     cols["drawn_length_m"] = np.hypot(Et - E, Nt - N)
-    out["series"] = (cols, np.column_stack([E, N]))
+    return cols
 
-    # ---- series_vectors: the epochs after the reference with a known shift --
+
+def _series_vectors(cols, E, N, dE, dN, x):
+    """``series_vectors``: the epochs after the reference with a known shift."""
     ok = (np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN)
-          & (np.asarray(s["source"], dtype=object) != "reference"))
+          & (np.asarray(cols["source"], dtype=object) != "reference"))
     idx = np.flatnonzero(ok)
     lines = L.vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
     vcols = {k: np.asarray(cols[k])[idx] for k in _VECTOR_KEEP}
     vcols["exaggeration"] = np.full(len(idx), x)
     vcols["drawn_length_m"] = cols["drawn_length_m"][idx]
-    out["series_vectors"] = (vcols, lines)
+    return vcols, lines
 
-    # ---- velocities ---------------------------------------------------------
+
+def _velocities(res):
+    """``velocities``: points at the reference positions with the verdict
+    (``moving``, ``status``) and the level ``alpha``."""
+    v = res.velocities
     vc = dict(v)
     vc["first_date"] = _dates(v["first_date"])
     vc["last_date"] = _dates(v["last_date"])
@@ -115,9 +129,7 @@ def epoch_layer_tables(res, exaggeration=None):
     vc["status"] = np.where(moving, "moving", np.where(known, "not significant",
                                                        "no data")).astype(object)
     vc["alpha"] = np.full(len(moving), float(res.meta.get("alpha", np.nan)))
-    out["velocities"] = (vc, np.column_stack([np.asarray(v["E_m"], float),
-                                              np.asarray(v["N_m"], float)]))
-    return out
+    return vc, np.column_stack([np.asarray(v["E_m"], float), np.asarray(v["N_m"], float)])
 
 
 def epoch_styles(tables):

@@ -77,34 +77,16 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     lines, (n, m, 2) rings for polygons.
     """
     c, meta = results.columns, results.meta
-    n = len(results)
     E, N = np.asarray(c["E_m"], float), np.asarray(c["N_m"], float)
     dE, dN = np.asarray(c["dE_mm"], float), np.asarray(c["dN_mm"], float)
     if exaggeration is None:
         exaggeration = L.choose_exaggeration(E, N, c["d_horizontal_mm"])
     x = float(exaggeration)
     out = {"exaggeration": x}
-    ep = list(meta.get("epochs", ["", ""]))
     if "benchmarks" in layers:
-        cols = dict(c)
-        cols["survey"] = _const(n, meta.get("survey", ""))
-        cols["reference_epoch"] = _const(n, ep[0])
-        cols["current_epoch"] = _const(n, ep[1])
-        cols["controls"] = _per_alignment(meta, c["alignment"], "controls", "")
-        cols["focal_length_mm"] = _const(n, float(meta.get("focal_length_mm") or np.nan),
-                                         float)
-        cols["grid_scale"] = _per_alignment(meta, c["alignment"], "grid_scale", np.nan,
-                                            float)
-        cols["crs"] = _const(n, meta.get("crs", ""))
-        out["benchmarks"] = (cols, np.column_stack([E, N]))
-    ok = np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN)
-    idx = np.flatnonzero(ok)
-    keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
-            "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
-    # the significance verdict (to select moving benchmarks) and the survey's own
-    # extra columns (FORMAT.md: carried to the outputs)
-    keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
-    keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
+        out["benchmarks"] = (_benchmark_columns(c, meta, len(results)), np.column_stack([E, N]))
+    idx = np.flatnonzero(np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN))
+    keep = _vector_columns(c, meta)
     if "vectors" in layers or "ellipses" in layers:
         lines = L.vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
     if "vectors" in layers:
@@ -114,29 +96,62 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
                                           lines[:, 1, 1] - lines[:, 0, 1])
         out["vectors"] = (cols, lines)
     if "ellipses" in layers:
-        rings, a, b, az = L.error_ellipses(lines[:, 1, 0], lines[:, 1, 1],
-                                           np.asarray(c["cov_EE_mm2"], float)[idx],
-                                           np.asarray(c["cov_EN_mm2"], float)[idx],
-                                           np.asarray(c["cov_NN_mm2"], float)[idx],
-                                           x, confidence=confidence, n_vertices=n_vertices)
-        good = np.isfinite(a) & np.isfinite(b)
-        cols = {k: np.asarray(c[k])[idx][good] for k in keep}
-        cols["semi_major_mm"], cols["semi_minor_mm"] = a[good], b[good]
-        cols["major_azimuth_deg"] = az[good]
-        # probability of the drawn ellipse: 1-sigma (0.3935 in 2D) unless chosen
-        cols["confidence"] = _const(int(good.sum()), 0.3935 if confidence is None
-                                    else float(confidence), float)
-        cols["exaggeration"] = _const(int(good.sum()), x, float)
-        out["ellipses"] = (cols, rings[good])
+        out["ellipses"] = _ellipses(c, keep, idx, lines, x, confidence, n_vertices)
     for name, fn in (("alignments", L.alignment_lines), ("profiles", L.profile_lines)):
         if name in layers:
             coords, attrs = fn(meta)
-            out[name] = ({k: np.asarray(v, dtype=object if k in ("id", "profile", "station",
-                                                                  "target", "controls",
-                                                                  "orientation", "first",
-                                                                  "last") else float)
+            out[name] = ({k: np.asarray(v, dtype=object if k in _TEXT_LINE_COLUMNS else float)
                           for k, v in attrs.items()}, coords)
     return out
+
+
+_TEXT_LINE_COLUMNS = ("id", "profile", "station", "target", "controls", "orientation",
+                      "first", "last")
+
+
+def _benchmark_columns(c, meta, n):
+    """``benchmarks``: every result column and the lineage of each row (survey,
+    epochs, controls of its alignment, focal length, grid factor, CRS)."""
+    ep = list(meta.get("epochs", ["", ""]))
+    cols = dict(c)
+    cols["survey"] = _const(n, meta.get("survey", ""))
+    cols["reference_epoch"] = _const(n, ep[0])
+    cols["current_epoch"] = _const(n, ep[1])
+    cols["controls"] = _per_alignment(meta, c["alignment"], "controls", "")
+    cols["focal_length_mm"] = _const(n, float(meta.get("focal_length_mm") or np.nan), float)
+    cols["grid_scale"] = _per_alignment(meta, c["alignment"], "grid_scale", np.nan, float)
+    cols["crs"] = _const(n, meta.get("crs", ""))
+    return cols
+
+
+def _vector_columns(c, meta):
+    """The result columns the vectors and ellipses carry: the shift, its
+    covariance, the significance verdict (to select moving benchmarks) and
+    the survey's own extra columns (FORMAT.md: carried to the outputs)."""
+    keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
+            "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
+    keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
+    keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
+    return keep
+
+
+def _ellipses(c, keep, idx, lines, x, confidence, n_vertices):
+    """``ellipses``: the standard-error ellipses of (dE, dN) at the vector tips
+    (rows ``idx``), with their semi-axes (mm), major-axis azimuth, probability."""
+    rings, a, b, az = L.error_ellipses(lines[:, 1, 0], lines[:, 1, 1],
+                                       np.asarray(c["cov_EE_mm2"], float)[idx],
+                                       np.asarray(c["cov_EN_mm2"], float)[idx],
+                                       np.asarray(c["cov_NN_mm2"], float)[idx],
+                                       x, confidence=confidence, n_vertices=n_vertices)
+    good = np.isfinite(a) & np.isfinite(b)
+    cols = {k: np.asarray(c[k])[idx][good] for k in keep}
+    cols["semi_major_mm"], cols["semi_minor_mm"] = a[good], b[good]
+    cols["major_azimuth_deg"] = az[good]
+    # probability of the drawn ellipse: 1-sigma (0.3935 in 2D) unless chosen
+    cols["confidence"] = _const(int(good.sum()), 0.3935 if confidence is None
+                                else float(confidence), float)
+    cols["exaggeration"] = _const(int(good.sum()), x, float)
+    return cols, rings[good]
 
 
 def _geometry(kind, coords):
