@@ -26,6 +26,7 @@ def _fill(*paragraphs):
 
 
 def add_command(sub):
+    """Register ``profileshift stereo`` (its arguments and :func:`run_stereo`)."""
     from ..method.stereo_defaults import DEFAULT_PRECISIONS as D
     s = sub.add_parser(
         "stereo", help="coordinates of points from a stereopair measurement table (Blyumin)",
@@ -47,6 +48,19 @@ def add_command(sub):
                "stereocomparator such as the Zeiss Stecometer measures it to about "
                "0.002 mm: --m-p 0.002); rolls and the corrections Fx, Fz are taken as exact "
                "unless --m-alpha, --m-Fx, --m-Fz are given."))
+    _add_pair_arguments(s)
+    _add_georeferencing_arguments(s)
+    _add_orientation_arguments(s)
+    _add_precision_arguments(s, D)
+    s.add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                   help="output folder (created if missing)")
+    s.add_argument("--overwrite", action="store_true", help="replace an existing stereopair.csv")
+    s.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    s.set_defaults(handler=run_stereo)
+
+
+def _add_pair_arguments(s):
+    """The table, the base, the principal distances, the intersection method."""
     s.add_argument("table", metavar="TABLE.csv", help="the measurement table")
     s.add_argument("--base-m", type=float, required=True, metavar="B",
                    help="base B between the projection centres, m (horizontal)")
@@ -60,6 +74,10 @@ def add_command(sub):
     s.add_argument("--p-tolerance-mm", type=float, default=0.001, metavar="MM",
                    help="allowed |x1 - x2 - p| where both x2_mm and p_mm are given "
                         "(default 0.001 mm)")
+
+
+def _add_georeferencing_arguments(s):
+    """The left station, the base azimuth, the instrument height, the grid factor."""
     g = s.add_argument_group("georeferencing (all of --station-E, --station-N, --station-H "
                              "and --base-azimuth-deg, or none)")
     g.add_argument("--station-E", type=float, metavar="E", help="left station mark, E, m")
@@ -76,6 +94,10 @@ def add_command(sub):
                         "(default: none, factor 1)")
     g.add_argument("--grid-scale", type=float, metavar="K",
                    help="combined grid factor to use instead of the CRS's (grid = K * ground)")
+
+
+def _add_orientation_arguments(s):
+    """Rolls, corrections Fx, Fz, convergence and the principal-point parts."""
     o = s.add_argument_group("orientation (angles in degrees, corrections in mm; default 0)")
     for name, text in (("alpha1", "roll of the left frame, degrees, counter-clockwise on the "
                                   "positive print"),
@@ -92,6 +114,10 @@ def add_command(sub):
         o.add_argument(f"--{name}", type=float, default=0.0, metavar="MM",
                        help=f"principal-point part of F{name[0]}{name[-1]} ({text} frame, "
                             "measured system), mm (default 0: F due to the angles)")
+
+
+def _add_precision_arguments(s, D):
+    """The a-priori standard errors (defaults ``D``, :data:`DEFAULT_PRECISIONS`)."""
     m = s.add_argument_group("a-priori standard errors")
     m.add_argument("--m-B", type=float, metavar="M",
                    help="base, m (default B / 10 000: taping 1 : 10 000)")
@@ -110,11 +136,6 @@ def add_command(sub):
                    help="each Fx, mm (default 0)")
     m.add_argument("--m-Fz", type=float, default=0.0, metavar="MM",
                    help="each Fz, mm (default 0)")
-    s.add_argument("-o", "--output", required=True, metavar="OUTDIR",
-                   help="output folder (created if missing)")
-    s.add_argument("--overwrite", action="store_true", help="replace an existing stereopair.csv")
-    s.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
-    s.set_defaults(handler=run_stereo)
 
 
 def _station(args):
@@ -168,12 +189,10 @@ def stereo_csv_text(columns, decimals=DECIMALS):
     return buf.getvalue()
 
 
-def run_stereo(args):
-    from ..outputs.atomic import prepare_outdir, write_atomic
+def _check_numbers(args):
+    """SurveyError naming the first option that is not > 0 (base, focal lengths,
+    tolerance), not >= 0 (precisions) or not finite (orientation, height)."""
     from ..input.errors import SurveyError
-    from ..input.stereopair import read_stereopair_table
-    from ..method.stereo import stereopair_results
-    station = _station(args)
     for k in ("base_m", "focal_mm", "focal2_mm", "p_tolerance_mm"):
         v = getattr(args, k)
         if v is not None and not (math.isfinite(v) and v > 0):
@@ -187,6 +206,16 @@ def run_stereo(args):
         v = getattr(args, k)
         if not math.isfinite(v):
             raise SurveyError(f"--{k.replace('_', '-')} must be a finite number, got {v!r}")
+
+
+def run_stereo(args):
+    """``profileshift stereo``: check the options, read the table, compute, write
+    OUTDIR/stereopair.csv atomically; returns the exit status 0."""
+    from ..outputs.atomic import prepare_outdir, write_atomic
+    from ..input.stereopair import read_stereopair_table
+    from ..method.stereo import stereopair_results
+    station = _station(args)
+    _check_numbers(args)
     k = _grid_scale(args, station)
     table = read_stereopair_table(
         args.table, base_m=args.base_m, f1_mm=args.focal_mm, f2_mm=args.focal2_mm,
