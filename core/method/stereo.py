@@ -537,11 +537,7 @@ def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
     >>> round(float(mY), 6)
     5.0
     """
-    x1 = np.asarray(x1, dtype=float)
-    z = np.asarray(z1, dtype=float)
-    x2 = np.asarray(x2, dtype=float)
-    B = np.asarray(base_m, dtype=float)
-    f = np.asarray(f_mm, dtype=float)
+    x1, z, x2, B, f = (np.asarray(v, dtype=float) for v in (x1, z1, x2, base_m, f_mm))
     p = x1 - x2
     N = B / p
     Y = N * f
@@ -558,15 +554,15 @@ def stereopair_accuracy_normal(x1, z1, x2, base_m, f_mm, *, m_B=0.0, m_f=0.0,
     else:
         raise ValueError(f"form must be 'full', 'simplified' or 'printed', "
                          f"not {form!r}")
-    t = {k: tuple(np.abs(np.broadcast_to(c, N.shape)) for c in v)
-         for k, v in t.items()}
-    out = _root_sum_of_squares(t)
+    t, out = _root_sum_of_squares(t, N.shape)
     return out + (t,) if return_terms else out
 
 
-def _root_sum_of_squares(terms):
-    """(m_X, m_Y, m_Z): the root of the sum of the squared terms of every source."""
-    return tuple(np.sqrt(sum(v[i] ** 2 for v in terms.values())) for i in range(3))
+def _root_sum_of_squares(terms, shape):
+    """The terms as absolute values of ``shape`` and (m_X, m_Y, m_Z), the root of
+    the sum of the squared terms of every source."""
+    terms = {k: tuple(np.abs(np.broadcast_to(c, shape)) for c in v) for k, v in terms.items()}
+    return terms, tuple(np.sqrt(sum(v[i] ** 2 for v in terms.values())) for i in range(3))
 
 
 def _printed_terms(x1, z, p, N, f, m_x, m_z, m_p, m_Fx, m_Fz):
