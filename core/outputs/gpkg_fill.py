@@ -25,7 +25,7 @@ Examples
 --------
 >>> import numpy as np
 >>> blobs, env = geometry_blobs(np.array([[1.0, 2.0], [np.nan, 0.0]]), "point", 32635)
->>> blobs[0][:2], blobs[1], env[0].tolist()
+>>> bytes(blobs[0][:2]), blobs[1], env[0].tolist()
 (b'GP', None, [1.0, 1.0, 2.0, 2.0])
 """
 
