@@ -4,7 +4,7 @@
   file, row and column;
 * :mod:`.tables`: :class:`~.tables.RawTable`, the one door for tabular input
   (CSV files, QGIS layers);
-* :mod:`.toml`: the survey file, with line numbers for its messages;
+* :mod:`.survey_file`: the survey file (TOML), with line numbers for its messages;
 * :mod:`.model`: the validated survey (:class:`~.model.Survey` and its parts);
 * :mod:`.survey`: :func:`~.survey.read_survey` and
   :func:`~.survey.build_survey` (format ``profileshift/1``);
