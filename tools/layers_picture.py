@@ -3,7 +3,7 @@
     python tools/layers_picture.py            # writes docs/layers.svg
 
 The modules of each layer are the ``*.py`` files of ``core/<layer>/`` (and of
-``plugin/``), so a rerun after a module is added, moved or removed redraws the
+``plugin/`` and ``plugin/tools/``), so a rerun after a module is added, moved or removed redraws the
 picture; which layer may import which is read from ``ALLOWED`` in
 tests/test_layout.py.  Plain SVG written by hand (standard library only): the
 modules that carry the one-parser, one-result flow are drawn in colour.
@@ -128,7 +128,8 @@ def picture():
     for i, (layer, mod, what) in enumerate(FLOW):
         flow.setdefault(layer, {})[mod] = f"{i + 1}"
     mods = {layer: modules(ROOT / "core" / layer) for layer in rules if layer != "data"}
-    mods["plugin"] = modules(ROOT / "plugin")
+    mods["plugin"] = modules(ROOT / "plugin") + [f"tools/{m}" for m in
+                                                 modules(ROOT / "plugin" / "tools")]
     body = [text(M, 30, "profileshift: the layers of core/, and the two front ends on top",
                  size=18, weight="bold"),
             text(M, 47, "each layer imports only the layers below it "
