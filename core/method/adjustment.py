@@ -29,7 +29,7 @@ geodetic shifts of S, O and the controls.
 import numpy as np
 
 from .camera import OBS_SIGMA_MM, PRIOR_SIGMA_RAD, cut_ray, project, rotation
-from .geometry import geometry
+from .geometry import geometry, reference_image
 from .passes import pass_means, pooled_pass_precision, usable_plates
 from .results import Results, geodetic_only_results
 from ..input.errors import SurveyError
@@ -88,7 +88,7 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
     ga, role = survey.ap_alignment, survey.ap_role
     tg = np.flatnonzero(role == ROLE_TARGET)
     plate_exists, plate_ok, warnings = usable_plates(survey, pm, tg)
-    img = _reference_image(geo, pm, ga, tg)
+    img = reference_image(geo, pm, ga, tg)
     sig = _pointing_precision(survey, pm, ga, A, warnings)
     gb_all = np.flatnonzero(role == ROLE_BENCHMARK)
     n_rej = pm["rejected"][gb_all].sum(axis=1)
@@ -117,19 +117,6 @@ def reduce_adjusted(survey, grid_scale=1.0, progress=None, alpha=0.05, exclude_c
 
 # ---------------------------------------------------------------------------
 # the survey around the alignments' adjustments
-
-def _reference_image(geo, pm, ga, tg):
-    """Reference image coordinates ``x0, z0`` ``[G, P]`` (mm, origin at the image of
-    O: measured, else predicted from the reference positions) and the raw image
-    height ``zO_raw0`` ``[A]`` of each target."""
-    f = geo.f
-    zO_raw0 = f * geo.Z[tg] / geo.Y[tg]
-    x0 = np.where(np.isnan(pm["x"]), (f * geo.X / geo.Y)[:, None], pm["x"])
-    z0 = np.where(np.isnan(pm["z"]), (f * geo.Z / geo.Y - zO_raw0[ga])[:, None], pm["z"])
-    x0[tg] = 0.0
-    z0[tg] = 0.0
-    return dict(x0=x0, z0=z0, zO_raw0=zO_raw0)
-
 
 def _pointing_precision(survey, pm, ga, A, warnings):
     """Pointing precision ``[A, 2]`` (px, pz; mm) from the pass differences;

@@ -12,7 +12,8 @@ from . import frames
 from ..input.errors import SurveyError
 from ..input.model import ROLE_BENCHMARK, ROLE_TARGET
 
-__all__ = ["Geometry", "geometry", "geodetic_in_frame", "target_points"]
+__all__ = ["Geometry", "geometry", "geodetic_in_frame", "target_points", "predicted_image",
+           "reference_image"]
 
 
 class Geometry:
@@ -99,4 +100,41 @@ def target_points(survey):
     """Alignment-point index of each alignment's target (length A)."""
     return np.flatnonzero(survey.ap_role == ROLE_TARGET)
 
+
+def predicted_image(geo, ga, tg):
+    """Image coordinates of every alignment point on an ideal reference plate
+    (camera at the frame origin looking along, no rotation), from the reference
+    positions.
+
+    Parameters
+    ----------
+    geo : Geometry
+    ga : ndarray of int
+        Alignment of each alignment point (``survey.ap_alignment``).
+    tg : ndarray of int
+        Alignment point of each alignment's target (:func:`target_points`).
+
+    Returns
+    -------
+    x, z : ndarray ``[G]``
+        mm, origin at the image of the target O.
+    zO_raw : ndarray ``[A]``
+        mm, the image height of O above the principal point.
+    """
+    f = geo.f
+    zO_raw = f * geo.Z[tg] / geo.Y[tg]
+    return f * geo.X / geo.Y, f * geo.Z / geo.Y - zO_raw[ga], zO_raw
+
+
+def reference_image(geo, pm, ga, tg):
+    """Reference image coordinates ``x0, z0`` ``[G, P]`` (mm, origin at the image of
+    O): the measured plate means of the pass means ``pm``, else
+    :func:`predicted_image`; and the raw image height ``zO_raw0`` ``[A]`` of each
+    target."""
+    x_pred, z_pred, zO_raw0 = predicted_image(geo, ga, tg)
+    x0 = np.where(np.isnan(pm["x"]), x_pred[:, None], pm["x"])
+    z0 = np.where(np.isnan(pm["z"]), z_pred[:, None], pm["z"])
+    x0[tg] = 0.0
+    z0[tg] = 0.0
+    return dict(x0=x0, z0=z0, zO_raw0=zO_raw0)
 

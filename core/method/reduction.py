@@ -20,7 +20,7 @@ import numpy as np
 
 from .accuracy import apriori
 from .camera import OBS_SIGMA_MM, PRIOR_SIGMA_RAD, image_basis, project, rotation
-from .geometry import geometry, target_points
+from .geometry import geometry, reference_image, target_points
 from .passes import pass_means, plate_mean, pooled_pass_precision, student_factor, usable_plates
 from .results import Results
 from ..input.errors import SurveyError
@@ -97,17 +97,10 @@ def _reference_image(survey, geo, pm, tg):
     image coordinates, origin at the image of O: measured, else predicted."""
     ga = survey.ap_alignment
     og = tg[ga]                                # target of each point's alignment [G]
-    dx = pm["px"] - pm["px"][og]
-    dz = pm["pz"] - pm["pz"][og]
-    f = geo.f
-    zO_raw0 = f * geo.Z[tg] / geo.Y[tg]                                # [A]
-    x_pred = f * geo.X / geo.Y
-    z_pred = f * geo.Z / geo.Y - zO_raw0[ga]
-    x0 = np.where(np.isnan(pm["x"]), x_pred[:, None], pm["x"])
-    z0 = np.where(np.isnan(pm["z"]), z_pred[:, None], pm["z"])
-    x0[tg] = 0.0
-    z0[tg] = 0.0
-    return dict(dx=dx, dz=dz, x0=x0, z0=z0, zO_raw0=zO_raw0)
+    img = reference_image(geo, pm, ga, tg)
+    img["dx"] = pm["px"] - pm["px"][og]
+    img["dz"] = pm["pz"] - pm["pz"][og]
+    return img
 
 
 def _current_camera(geo):
