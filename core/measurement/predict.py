@@ -13,7 +13,7 @@ measurement anchors each plate on the target's found image.
 import numpy as np
 
 from ..method.camera import project, rotation
-from ..method.geometry import current_camera, geometry
+from ..method.geometry import current_camera, geometry, predicted_image, target_points
 
 __all__ = ["predicted_points"]
 
@@ -30,8 +30,9 @@ def predicted_points(survey, grid_scale=1.0):
     geo = geometry(survey, grid_scale)
     cam = current_camera(geo)
     ga = survey.ap_alignment
+    x_ref, z_rel, zO_raw = predicted_image(geo, ga, target_points(survey))
+    z_ref = z_rel + zO_raw[ga]
     P0 = np.stack([geo.X, geo.Y, geo.Z], -1)
-    x_ref, z_ref = project(P0, np.zeros(3), rotation(0.0, 0.0, 0.0), geo.f)
     P1 = P0 + np.nan_to_num(geo.shift)
     R1 = rotation(cam["alpha"][ga], 0.0, 0.0)
     x_cur, z_cur = project(P1, cam["C1"][ga], R1, geo.f1[ga])
