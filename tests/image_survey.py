@@ -35,12 +35,13 @@ def pixel(x_mm, z_mm):
 
 
 def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad=1e-3,
-         tolerance_line=False, bits=16):
+         tolerance_line=False, bits=16, dark=False, jpeg=False):
     """Write the survey (exact parallaxes.csv, images, images.csv, image_survey.toml).
 
     ``hidden``: (plate, epoch, id, kind) with kind 'patch' (a square of another grey
     over the signal) or 'gone' (the signal not drawn).  ``bits`` 8: 8-bit PNGs, the grey
-    levels (and ``noise``) a hundredth.  Returns (truth, positions)
+    levels (and ``noise``) a hundredth; ``jpeg``: 8-bit JPEG (quality 92) instead;
+    ``dark``: dark disks on the bright background.  Returns (truth, positions)
     with positions[(plate, id)] = (col_ref, row_ref, col_cur, row_cur), true pixels.
     """
     out = Path(out)
@@ -49,7 +50,9 @@ def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad
     truth = forward.simulate(s, out, rng=rng)
     Y = {b.id: truth.points[("A1", b.id)]["Y_m"] for b in s.benchmarks if b.id != "S"}
     hid = {(p, e, i): k for p, e, i, k in hidden}
+    bits = 8 if jpeg else bits
     lv = 1.0 if bits == 16 else 0.01
+    amp = -0.6 if dark else 0.8
     rows, positions = [], {}
     for plate in range(1, n_plates + 1):
         pts = {bid: v for (a, p, bid), v in truth.image_xz.items() if p == plate}
@@ -62,14 +65,14 @@ def make(out, *, noise=0.0, seed=1, hidden=(), n_plates=4, orientation_sigma_rad
                 if kind == "patch":
                     patches.append((col + 2, row - 1, radius + 3, lv * 12500.0))
                 if kind != "gone":
-                    sig.append((col, row, radius, lv * 8000.0))
+                    sig.append((col, row, radius, lv * amp * 10000.0))
                 positions.setdefault((plate, bid), [None] * 4)[2 * e:2 * e + 2] = [col, row]
             kw = (dict(blur=0.8) if e == 0 else
                   dict(blur=1.1, gain=0.8, offset=lv * 1500.0,
                        gradient=(lv * 0.8, -lv * 1.5)))
             img = render(SHAPE, sig, background=lv * 10000.0, noise=noise, rng=rng,
                          patches=patches, **kw)
-            ext = "png" if e == 0 or bits == 8 else "tif"
+            ext = "jpg" if jpeg else "png" if e == 0 or bits == 8 else "tif"
             name = f"plate{plate}_{'ref' if e == 0 else 'cur'}.{ext}"
             save(out / name, img, bits)
             rows.append(f"A1,{plate},{epoch},{name},{PIXEL_MM},{X0_PX},{Z0_PX}")

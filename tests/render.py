@@ -49,7 +49,8 @@ def save(path, img, bits=16):
     from PIL import Image
     if bits == 8:
         a = np.clip(np.round(img), 0, 255).astype(np.uint8)
-        Image.fromarray(a, "L").save(path)
+        Image.fromarray(a, "L").save(path, **({"quality": 92} if str(path).endswith(".jpg")
+                                              else {}))
     else:
         a = np.clip(np.round(img), 0, 65535).astype(np.uint16)
         Image.fromarray(a).save(path)

@@ -362,3 +362,16 @@ def test_without_scipy_and_pillow_the_core_imports_and_says_what_it_needs(clean)
     assert p.returncode == 2, p.stderr
     assert p.stderr.strip().endswith("needs Pillow and SciPy: pip install pillow scipy")
     assert not (d / "never.csv").exists()
+
+
+@pytest.mark.parametrize("kind, limit", [("dark", 0.05), ("jpeg", 0.1)])
+def test_dark_targets_and_jpeg_plates(tmp_path, kind, limit):
+    """Dark disks on a bright ground (16-bit), and 8-bit JPEG plates with their
+    compression: the centres stay within ``limit`` px RMS of the truth."""
+    truth, pos = image_survey.make(tmp_path, noise=0.0, n_plates=2,
+                                   **{"dark": kind == "dark", "jpeg": kind == "jpeg"})
+    assert main(["measure", str(tmp_path / "image_survey.toml"), "-o",
+                 str(tmp_path / "rec.csv"), "-q"]) == 0
+    err = _position_errors(_record(tmp_path / "rec.csv"), pos)
+    assert len(err) == 2 * 2 * 5
+    assert np.sqrt((err ** 2).mean()) <= limit
