@@ -33,7 +33,7 @@ import numpy as np
 from .plate_frame import frame_of
 from .predict import predicted_points
 from .rasters import load_grey, sha256
-from .signals import centre_fits, correlation, find_signal
+from .signals import COARSE_RADIUS, centre_fits, correlation, find_signal
 from ..input.errors import SurveyError
 from ..input.tables import RawTable
 
@@ -291,9 +291,13 @@ def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target, hint=None):
         epoch = ("reference", "current")[e]
         where[e] = (float(col), float(row), radius, False)
         if f is None:
+            q = math.ceil(radius / COARSE_RADIUS)
+            small = (f"; with this radius the window is averaged in blocks of {q} px, so a "
+                     f"signal of a radius under about {q} px is missed: a smaller --search-mm "
+                     "finds it") if q > 1 else ""
             return None, (epoch, "not found", f"no signal within {opts.search_mm} mm of its "
                           f"predicted position (column {float(col):.1f}, row {float(row):.1f})"
-                          ), where
+                          + small), where
         where[e] = (f.col, f.row, f.radius * 2.5 + 4, False)
         c = centre_fits(imgs[e], f)
         if c is None:
