@@ -184,8 +184,13 @@ def hidden(tmp_path_factory):
     return d, truth, pos
 
 
-def test_a_hidden_signal_is_an_error_naming_point_plate_and_epoch(hidden):
-    err = _bad(hidden[0])
+def test_a_hidden_signal_is_an_error_naming_point_plate_and_epoch(hidden, tmp_path):
+    chips = tmp_path / "chips"
+    err = _bad(hidden[0], "--chips", str(chips))
+    # the chips measured before the error, the failing one last
+    assert sorted(p.name for p in chips.glob("*.png")) == sorted(
+        [f"A1_plate1_{b}.png" for b in ("O", "B1", "B2", "B3", "B4")]
+        + [f"A1_plate2_{b}.png" for b in ("O", "B1", "B2", "B3")])
     assert err.startswith("profileshift: error: images.csv, row 5, column file: 'B3' on "
                           "plate 2 of A1, current image 'plate2_cur.tif'"), err
     assert "correlat" in err and "--keep-going" in err

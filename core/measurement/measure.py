@@ -149,9 +149,11 @@ def measure_survey(survey, options=None, chips=None, progress=None):
         With ``options["images"]`` (:class:`~..input.images.ImageSet`).
     options : MeasureOptions, optional
     chips : callable, optional
-        Called per point and plate as ``chips(alignment, plate, point, ref_image,
-        cur_image, ref_centre, cur_centre, status)`` (images as arrays, centres
-        as (col, row) or None, status text) for the checking PNGs.
+        Called per point and plate as ``chips(alignment, plate, point, images, where,
+        status)`` for the checking PNGs (:func:`.chips.chip_png`): ``images`` the
+        (reference, current) arrays, ``where`` per epoch (col, row, radius px,
+        measured) or None, ``status`` the caption; the failing point's too, before
+        the error is raised.
     progress : callable, optional
         Called with a fraction 0..1.
 
@@ -241,6 +243,9 @@ def _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected, chi
                                            seen.get(g))
         if res is not None:
             seen.setdefault(g, (res["radius"], res["polarity"]))
+        if chips is not None:        # before a failure stops the run: its chip is the last
+            chips(al.id, int(plate), str(names[j]), imgs, where,
+                  f"REJECTED ({issue[0]}): {issue[1]}" if issue else f"r = {res['corr']:.3f}")
         if issue is not None:
             e = issue[0]
             im = pair[e]
@@ -248,10 +253,6 @@ def _measure_plate(survey, images, pair, imgs, pf, gs, pred, opts, rejected, chi
                         issue[2])
             _fail(iss, images, opts)
             rejected.append(iss)
-        if chips is not None:
-            chips(al.id, int(plate), str(names[j]), imgs, where,
-                  f"REJECTED ({issue[0]}): {issue[1]}" if issue else f"r = {res['corr']:.3f}")
-        if issue is not None:
             if j == 0:       # the target: the plate is lost
                 return {n: [] for n in RECORD_COLUMNS + QUALITY_COLUMNS}
             continue
