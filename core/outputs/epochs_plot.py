@@ -7,11 +7,18 @@ import datetime as _dt
 
 import numpy as np
 
-__all__ = ["history_figure"]
+__all__ = ["history_figure", "picture_name"]
 
 PANELS = (("d_along_common", "along the common line (mm)"),
           ("d_across_common", "across the common line, right + (mm)"),
           ("dH", "vertical (mm)"))
+
+
+def picture_name(profile):
+    """File name of the history picture of ``profile``: ``history_<profile>.png``, every
+    character of the id other than a letter, a digit, ``-``, ``_`` or ``.`` as ``_``."""
+    return "history_" + "".join(ch if ch.isalnum() or ch in "-_." else "_"
+                                for ch in str(profile)) + ".png"
 
 
 def history_figure(res, profile, path, dpi=150):
@@ -87,8 +94,12 @@ def history_figure(res, profile, path, dpi=150):
                  "error bars \u00b11 standard error", fontsize=11)
     if keep:
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside right upper", fontsize=8.5, frameon=False,
-                   title="benchmark", title_fontsize=9)
+        style = dict(fontsize=8.5, frameon=False, title="benchmark", title_fontsize=9)
+        try:
+            fig.legend(handles, labels, loc="outside right upper", **style)
+        except ValueError:   # matplotlib < 3.7 (QGIS's Python on Debian 12): beside the top axes
+            axes[0].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                           **style)
     else:
         axes[0].text(0.5, 0.5, "no shifts in this profile", transform=axes[0].transAxes,
                      ha="center")

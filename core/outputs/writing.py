@@ -181,11 +181,6 @@ def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
     return written
 
 
-def _safe(s):
-    """A profile id as part of a file name."""
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(s))
-
-
 def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
                         scale=None):
     """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png
@@ -193,8 +188,9 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
     paths."""
     from .atomic import AtomicBatch, prepare_outdir
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
+    from .epochs_plot import picture_name
     profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
+    pics = [picture_name(p) for p in profiles] if pictures else []
     names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
              + pics)
     prepare_outdir(out, names, overwrite, inputs)
