@@ -14,7 +14,9 @@ from .alg_accuracy_planning import AccuracyPlanningAlgorithm
 from .alg_benchmark_shifts import BenchmarkShiftsAlgorithm
 from .alg_common_line import CommonLineAlgorithm
 from .alg_displacement_vectors import DisplacementVectorsAlgorithm
+from .alg_run_epochs import RunEpochsAlgorithm
 from .alg_run_survey import RunSurveyAlgorithm
+from .alg_shift_series import ShiftSeriesAlgorithm
 from .alg_stereopair import StereopairAlgorithm
 
 ALGORITHMS = [
@@ -24,4 +26,6 @@ ALGORITHMS = [
     AccuracyPlanningAlgorithm,
     RunSurveyAlgorithm,
     StereopairAlgorithm,
+    RunEpochsAlgorithm,
+    ShiftSeriesAlgorithm,
 ]

@@ -131,3 +131,114 @@ def test_velocities_layer_loads_with_its_style(qgis_app, epochs_gpkg):
     assert "moving" in statuses
     for f in layer.getFeatures():
         assert f["v_E_mm_yr"] == f["v_E_mm_yr"] and f["m_v_E_mm_yr"] > 0
+
+
+# ---------------------------------------------------------------------------
+# the layers of the many-series algorithms, loaded as Processing loads results
+
+def _loaded(results, key):
+    """The project layer Processing loaded for output ``key``."""
+    value = results[key]
+    project = QgsProject.instance()
+    layer = project.mapLayer(value) if isinstance(value, str) else None
+    if layer is None:
+        found = [lyr for lyr in project.mapLayers().values()
+                 if lyr.source().split("|")[0] == str(value)]
+        assert len(found) == 1, (key, value)
+        layer = found[0]
+    return layer
+
+
+def _assert_temporal(layer, renderer):
+    tp = layer.temporalProperties()
+    assert tp.isActive(), layer.name()                   # no Restore Default needed
+    assert tp.mode() == QgsVectorLayerTemporalProperties.ModeFeatureDateTimeStartAndEndFromFields
+    assert tp.startField() == "date" and tp.endField() == "next_date"
+    assert not tp.accumulateFeatures()
+    assert layer.renderer().type() == renderer
+    assert layer.labelsEnabled() == (renderer == "singleSymbol")    # series: labelled
+
+
+def _assert_frames(series):
+    """Every frame of a day shows each benchmark once, at the latest epoch."""
+    ctx = QgsVectorLayerTemporalContext()
+    ctx.setLayer(series)
+    tp = series.temporalProperties()
+    for k, d in enumerate(DATES):
+        fr = QgsDateTimeRange(_dt(*d), _dt(*d).addDays(1))
+        req = QgsFeatureRequest().setFilterExpression(tp.createFilterString(ctx, fr))
+        feats = list(series.getFeatures(req))
+        assert len(feats) == N_BENCHMARKS and {f["epoch"] for f in feats} == {f"S{k + 1}"}
+
+
+@pytest.fixture
+def clean_project():
+    project = QgsProject.instance()
+    project.clear()
+    yield project
+    project.clear()
+
+
+def _demo_epochs():
+    from demo_layers import core
+    return Path(core().__file__).parent / "data" / "demo_epochs" / "survey.toml"
+
+
+def test_loaded_results_are_temporal(provider, clean_project, tmp_path):
+    """processing.runAndLoadResults (what the dialog does): the post-processor sets
+    the temporal properties on the loaded layers, memory and GeoPackage alike, and
+    the project's temporal range is the first to the last epoch."""
+    import processing
+    vectors = tmp_path / "series_vectors.gpkg"
+    out = processing.runAndLoadResults("profileshift:runepochs", {
+        "SURVEY": str(_demo_epochs()), "SERIES": "TEMPORARY_OUTPUT",
+        "SERIES_VECTORS": str(vectors), "VELOCITIES": "TEMPORARY_OUTPUT", "HISTORY": None})
+    series = _loaded(out, "SERIES")
+    _assert_temporal(series, "singleSymbol")
+    _assert_temporal(_loaded(out, "SERIES_VECTORS"), "graduatedSymbol")
+    velocities = _loaded(out, "VELOCITIES")
+    assert not velocities.temporalProperties().isActive()
+    assert velocities.renderer().type() == "categorizedSymbol"
+    _assert_frames(series)
+    rng = clean_project.timeSettings().temporalRange()
+    assert rng.begin() == _dt(*DATES[0]) and rng.end() == _dt(*DATES[-1])
+    assert QgsTemporalUtils.calculateTemporalRangeForProject(clean_project) == rng
+    # the GeoPackage keeps the style as its default (opened later: symbology at once,
+    # the temporal settings after Restore Default, as the CLI's epochs.gpkg)
+    again = _open(vectors, vectors.stem)
+    assert again.renderer().type() == "graduatedSymbol"
+    assert _temporal(again).isActive() and again.temporalProperties().endField() == "next_date"
+
+
+def test_loaded_shift_series_are_temporal(provider, clean_project, tmp_path):
+    import processing
+    from epochs_data import EPOCHS, geodetic_series
+    from demo_layers import csv_layer, memory_table
+    folder = geodetic_series(tmp_path / "series").parent
+    out = processing.runAndLoadResults("profileshift:shiftseries", {
+        "BENCHMARKS": csv_layer(folder / "benchmarks.csv", points=True),
+        "SHIFTS": [csv_layer(folder / "geodetic.csv")],
+        "EPOCHS": memory_table("epochs", ["id", "date"], [list(e) for e in EPOCHS]),
+        "SERIES": "TEMPORARY_OUTPUT", "SERIES_VECTORS": "TEMPORARY_OUTPUT",
+        "VELOCITIES": "TEMPORARY_OUTPUT", "HISTORY": None})
+    _assert_temporal(_loaded(out, "SERIES"), "singleSymbol")
+    _assert_temporal(_loaded(out, "SERIES_VECTORS"), "graduatedSymbol")
+    assert not _loaded(out, "VELOCITIES").temporalProperties().isActive()
+
+
+def test_model_outputs_are_temporal(provider, clean_project, qgis_profile):
+    """The example model loads its outputs with the child algorithm's post-processors."""
+    import processing
+    from qgis.core import QgsProcessingModelAlgorithm
+    model = QgsProcessingModelAlgorithm()
+    path = qgis_profile.plugin_dir / "resources" / "models" / \
+        "profileshift_significant_velocities.model3"
+    assert model.fromFile(str(path))
+    params = {"survey": str(_demo_epochs()), "alpha": 0.05, "exaggeration": 0.0}
+    for d in model.destinationParameterDefinitions():
+        params[d.name()] = None if d.name() == "runepochs:history" else "TEMPORARY_OUTPUT"
+    out = processing.runAndLoadResults(model, params)
+    series = _loaded(out, "runepochs:series")
+    _assert_temporal(series, "singleSymbol")
+    _assert_temporal(_loaded(out, "runepochs:series_vectors"), "graduatedSymbol")
+    _assert_frames(series)
