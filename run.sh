@@ -10,7 +10,8 @@
 # python3 -m venv .venv (apt-get install python3-venv if that fails), and
 # pip install -e ".[maps,test]" only when .venv lacks it or pyproject.toml
 # changed (stamp file .venv/.profileshift-installed).  The QGIS suite needs
-# Debian's QGIS 3.22 (python3-qgis, and qgis for qgis_process), installed
+# Debian's QGIS 3.22 (python3-qgis, and qgis for qgis_process and the desktop
+# test under xvfb-run), installed
 # with apt-get only when missing; nothing is pip-installed into /usr/bin/python3.
 set -euo pipefail
 
@@ -23,8 +24,10 @@ STAMP="$VENV/.profileshift-installed"
 PYTHON="${PYTHON:-python3}"
 SYSTEM_PYTHON=/usr/bin/python3
 # Debian packages the plugin suite needs: QGIS's Python bindings, qgis_process
-# (in the "qgis" package), and pytest/numpy for Debian's python3.
-QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy)
+# and the desktop application (in the "qgis" package), pytest/numpy for Debian's
+# python3, matplotlib for the history pictures, and a virtual X server (xvfb-run,
+# with xauth) for the test that starts QGIS desktop (tests/qgis/test_desktop.py).
+QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy python3-matplotlib xvfb xauth)
 
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 export PIP_NO_INPUT=1
