@@ -317,3 +317,42 @@ def test_cancel_leaves_no_output(run_algorithm, tmp_path, at):
                       context=QgsProcessingContext(), feedback=CancelAt(at))
     assert not series.exists() and not (tmp_path / "v.gpkg").exists()
     assert not pictures.exists() or not any(pictures.iterdir())
+
+
+def test_one_series_only_in_a_survey_file(run_algorithm, tmp_path):
+    folder = tmp_path / "one"
+    shutil.copytree(demo_epochs_dir(), folder)
+    text = (folder / "survey.toml").read_text()
+    head, rest = text.split("[[epoch]]", 1)
+    rest = rest.split("[camera]", 1)[1]
+    (folder / "survey.toml").write_text(head + '[[epoch]]\nid = "S1"\ndate = "1977-10-05"\n\n'
+                                        "[camera]" + rest)
+    cli = run_cli("epochs", folder / "survey.toml", "-o", tmp_path / "o", check=False)
+    assert cli.returncode == 2
+    line = cli.stderr.strip().split("error: ", 1)[1]
+    assert "expected at least two [[epoch]] tables" in line
+    assert _message(run_algorithm, "runepochs",
+                    dict(ALL_OUTPUTS, SURVEY=str(folder / "survey.toml"))) == line
+
+
+def test_geographic_crs_in_a_survey_file(run_algorithm, tmp_path):
+    folder = tmp_path / "geo"
+    shutil.copytree(demo_epochs_dir(), folder)
+    toml = folder / "survey.toml"
+    toml.write_text(toml.read_text().replace('crs = "EPSG:32635"', 'crs = "EPSG:4326"'))
+    text = _message(run_algorithm, "runepochs", dict(ALL_OUTPUTS, SURVEY=str(toml)))
+    assert "EPSG:4326" in text and "projected" in text
+
+
+def test_epoch_cells(plugin_package):
+    from importlib import import_module
+    from qgis.PyQt.QtCore import QDateTime, QTime
+    cell = import_module(plugin_package.__name__ + ".plugin.tools.shift_series").epoch_cell
+    assert cell(QDate(2007, 6, 20)) == ("2007-06-20", "2007-06-20")
+    assert cell(QDateTime(QDate(2007, 6, 20), QTime(13, 5))) == ("2007-06-20", "2007-06-20")
+    assert cell("2007-06-20T13:05:00") == ("2007-06-20T13:05:00", "2007-06-20")
+    assert cell(" 2007-06-20 ") == ("2007-06-20", "2007-06-20")
+    assert cell("S2") == ("S2", None) and cell(2006) == ("2006", None)
+    assert cell(3.0) == ("3", None)
+    assert cell("2007-13-40") == ("2007-13-40", None) and cell("20070620") == ("20070620", None)
+    assert cell(None) is None and cell("  ") is None and cell(QVariant()) is None
