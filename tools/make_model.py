@@ -30,21 +30,60 @@ EXPRESSION = ("'\"d_horizontal_mm\" > ' || to_string(@threshold_mm) || "
               "' * sqrt(\"cov_EE_mm2\" + \"cov_NN_mm2\")'")
 
 
+def _qgis():
+    """qgis.core (imported once QGIS runs)."""
+    from qgis import core
+    return core
+
+
+def _add_parameters(m, params):
+    """Model parameters [(QgsProcessingParameter*, x)] along the top row."""
+    from qgis.PyQt.QtCore import QPointF
+    for p, x in params:
+        mp = _qgis().QgsProcessingModelParameter(p.name())
+        mp.setPosition(QPointF(x, 60))
+        m.addModelParameter(p, mp)
+
+
+def _add_child(m, alg_id, child_id, description, xy, sources, outputs):
+    """A child algorithm at ``xy``: ``sources`` {parameter: QgsProcessingModel
+    ChildParameterSource}, ``outputs`` {model output: (child output, label)}."""
+    from qgis.PyQt.QtCore import QPointF
+    q = _qgis()
+    child = q.QgsProcessingModelChildAlgorithm(alg_id)
+    child.setChildId(child_id)
+    child.setDescription(description)
+    child.setPosition(QPointF(*xy))
+    for key, src in sources.items():
+        child.addParameterSources(key, [src])
+    model_outputs = {}
+    for name, (child_output, label) in outputs.items():
+        out = q.QgsProcessingModelOutput(name, label)
+        out.setChildOutputName(child_output)
+        out.setChildId(child_id)
+        model_outputs[name] = out
+    child.setModelOutputs(model_outputs)
+    m.addChildAlgorithm(child)
+
+
+def _number(name, label, default, lo=0.0, hi=None):
+    q = _qgis()
+    args = (name, label, q.QgsProcessingParameterNumber.Double, default, False, lo)
+    return q.QgsProcessingParameterNumber(*(args + ((hi,) if hi is not None else ())))
+
+
+def _survey(label):
+    q = _qgis()
+    return q.QgsProcessingParameterFile("survey", label, q.QgsProcessingParameterFile.File,
+                                        "toml")
+
+
 def build_model():
     """The model of profileshift_significant_shifts.model3."""
-    from qgis.core import (
-        QgsProcessingModelAlgorithm,
-        QgsProcessingModelChildAlgorithm,
-        QgsProcessingModelChildParameterSource as Src,
-        QgsProcessingModelOutput,
-        QgsProcessingModelParameter,
-        QgsProcessingParameterFile,
-        QgsProcessingParameterNumber,
-    )
-    from qgis.PyQt.QtCore import QPointF
-
-    m = QgsProcessingModelAlgorithm("Significant benchmark shifts", "profileshift",
-                                    "profileshift_significant_shifts")
+    q = _qgis()
+    Src = q.QgsProcessingModelChildParameterSource
+    m = q.QgsProcessingModelAlgorithm("Significant benchmark shifts", "profileshift",
+                                      "profileshift_significant_shifts")
     m.setHelpContent({
         "ALG_DESC": "Template: reduce a survey file (profileshift/1), draw its displacement "
                     "vectors and keep those larger than threshold_mm or than k_sigma times "
@@ -55,81 +94,39 @@ def build_model():
         "k_sigma": "... or larger than k_sigma standard errors",
         "exaggeration": "vector exaggeration (0 = automatic)",
     })
-    params = [
-        (QgsProcessingParameterFile("survey", "Survey file (survey.toml)",
-                                    QgsProcessingParameterFile.File, "toml"), 120),
-        (QgsProcessingParameterNumber("threshold_mm", "Threshold (mm)",
-                                      QgsProcessingParameterNumber.Double, 10.0, False, 0.0), 200),
-        (QgsProcessingParameterNumber("k_sigma", "Significance factor k (k sigma)",
-                                      QgsProcessingParameterNumber.Double, 3.0, False, 0.0), 280),
-        (QgsProcessingParameterNumber("exaggeration", "Vector exaggeration (0 = automatic)",
-                                      QgsProcessingParameterNumber.Double, 0.0, False, 0.0), 360),
-    ]
-    for p, x in params:
-        mp = QgsProcessingModelParameter(p.name())
-        mp.setPosition(QPointF(x, 60))
-        m.addModelParameter(p, mp)
-
-    run = QgsProcessingModelChildAlgorithm("profileshift:runsurvey")
-    run.setChildId("runsurvey")
-    run.setDescription("Run a survey file")
-    run.setPosition(QPointF(160, 180))
-    run.addParameterSources("SURVEY", [Src.fromModelParameter("survey")])
-    run.addParameterSources("METHOD", [Src.fromStaticValue(0)])
-    run.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
-    run.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
-    out = QgsProcessingModelOutput("benchmarks", "Benchmark shifts")
-    out.setChildOutputName("OUTPUT")
-    out.setChildId("runsurvey")
-    run.setModelOutputs({"benchmarks": out})
-    m.addChildAlgorithm(run)
-
-    vec = QgsProcessingModelChildAlgorithm("profileshift:displacementvectors")
-    vec.setChildId("vectors")
-    vec.setDescription("Displacement vectors from shifts")
-    vec.setPosition(QPointF(160, 280))
-    vec.addParameterSources("INPUT", [Src.fromChildOutput("runsurvey", "OUTPUT")])
-    vec.addParameterSources("MODE", [Src.fromStaticValue(0)])
-    vec.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
-    vec.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
-    for key, field in (("FIELD_DE", "dE_mm"), ("FIELD_DN", "dN_mm"), ("FIELD_COV_EE", "cov_EE_mm2"),
-                       ("FIELD_COV_EN", "cov_EN_mm2"), ("FIELD_COV_NN", "cov_NN_mm2")):
-        vec.addParameterSources(key, [Src.fromStaticValue(field)])
-    out = QgsProcessingModelOutput("vectors", "Displacement vectors")
-    out.setChildOutputName("VECTORS")
-    out.setChildId("vectors")
-    vec.setModelOutputs({"vectors": out})
-    m.addChildAlgorithm(vec)
-
-    sel = QgsProcessingModelChildAlgorithm("native:extractbyexpression")
-    sel.setChildId("significant")
-    sel.setDescription("Significant or large shifts")
-    sel.setPosition(QPointF(160, 380))
-    sel.addParameterSources("INPUT", [Src.fromChildOutput("vectors", "VECTORS")])
-    sel.addParameterSources("EXPRESSION", [Src.fromExpression(EXPRESSION)])
-    out = QgsProcessingModelOutput("significant", "Significant or large shifts")
-    out.setChildOutputName("OUTPUT")
-    out.setChildId("significant")
-    sel.setModelOutputs({"significant": out})
-    m.addChildAlgorithm(sel)
+    _add_parameters(m, [
+        (_survey("Survey file (survey.toml)"), 120),
+        (_number("threshold_mm", "Threshold (mm)", 10.0), 200),
+        (_number("k_sigma", "Significance factor k (k sigma)", 3.0), 280),
+        (_number("exaggeration", "Vector exaggeration (0 = automatic)", 0.0), 360),
+    ])
+    exaggeration = Src.fromModelParameter("exaggeration")
+    _add_child(m, "profileshift:runsurvey", "runsurvey", "Run a survey file", (160, 180), {
+        "SURVEY": Src.fromModelParameter("survey"), "METHOD": Src.fromStaticValue(0),
+        "EXAGGERATION": exaggeration, "CONFIDENCE": Src.fromStaticValue(0.0),
+    }, {"benchmarks": ("OUTPUT", "Benchmark shifts")})
+    fields = {key: Src.fromStaticValue(field) for key, field in (
+        ("FIELD_DE", "dE_mm"), ("FIELD_DN", "dN_mm"), ("FIELD_COV_EE", "cov_EE_mm2"),
+        ("FIELD_COV_EN", "cov_EN_mm2"), ("FIELD_COV_NN", "cov_NN_mm2"))}
+    _add_child(m, "profileshift:displacementvectors", "vectors",
+               "Displacement vectors from shifts", (160, 280), dict({
+                   "INPUT": Src.fromChildOutput("runsurvey", "OUTPUT"),
+                   "MODE": Src.fromStaticValue(0), "EXAGGERATION": exaggeration,
+                   "CONFIDENCE": Src.fromStaticValue(0.0)}, **fields),
+               {"vectors": ("VECTORS", "Displacement vectors")})
+    _add_child(m, "native:extractbyexpression", "significant", "Significant or large shifts",
+               (160, 380), {"INPUT": Src.fromChildOutput("vectors", "VECTORS"),
+                     "EXPRESSION": Src.fromExpression(EXPRESSION)},
+               {"significant": ("OUTPUT", "Significant or large shifts")})
     return m
 
 
 def build_velocities_model():
     """The model of profileshift_significant_velocities.model3."""
-    from qgis.core import (
-        QgsProcessingModelAlgorithm,
-        QgsProcessingModelChildAlgorithm,
-        QgsProcessingModelChildParameterSource as Src,
-        QgsProcessingModelOutput,
-        QgsProcessingModelParameter,
-        QgsProcessingParameterFile,
-        QgsProcessingParameterNumber,
-    )
-    from qgis.PyQt.QtCore import QPointF
-
-    m = QgsProcessingModelAlgorithm("Significant benchmark velocities", "profileshift",
-                                    "profileshift_significant_velocities")
+    q = _qgis()
+    Src = q.QgsProcessingModelChildParameterSource
+    m = q.QgsProcessingModelAlgorithm("Significant benchmark velocities", "profileshift",
+                                      "profileshift_significant_velocities")
     m.setHelpContent({
         "ALG_DESC": "Template: reduce a survey of many series (profileshift/2, or a "
                     "profileshift/1 file as two epochs) as profileshift epochs does, and "
@@ -140,54 +137,26 @@ def build_velocities_model():
         "alpha": "significance level of the velocity test",
         "exaggeration": "vector exaggeration (0 = automatic)",
     })
-    params = [
-        (QgsProcessingParameterFile("survey", "Survey file (survey.toml, profileshift/2)",
-                                    QgsProcessingParameterFile.File, "toml"), 120),
-        (QgsProcessingParameterNumber("alpha", "Significance level alpha",
-                                      QgsProcessingParameterNumber.Double, 0.05, False, 0.0,
-                                      1.0), 260),
-        (QgsProcessingParameterNumber("exaggeration", "Vector exaggeration (0 = automatic)",
-                                      QgsProcessingParameterNumber.Double, 0.0, False, 0.0), 400),
-    ]
-    for p, x in params:
-        mp = QgsProcessingModelParameter(p.name())
-        mp.setPosition(QPointF(x, 60))
-        m.addModelParameter(p, mp)
-
-    run = QgsProcessingModelChildAlgorithm("profileshift:runepochs")
-    run.setChildId("runepochs")
-    run.setDescription("Run a many-series survey file")
-    run.setPosition(QPointF(200, 190))
-    run.addParameterSources("SURVEY", [Src.fromModelParameter("survey")])
-    run.addParameterSources("METHOD", [Src.fromStaticValue(0)])
-    run.addParameterSources("ALPHA", [Src.fromModelParameter("alpha")])
-    run.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
-    outputs = {}
-    for name, child, label in (("series", "SERIES", "Cumulative shifts per epoch"),
-                               ("series_vectors", "SERIES_VECTORS",
-                                "Cumulative shift vectors per epoch"),
-                               ("velocities", "VELOCITIES", "Velocities"),
-                               ("history", "HISTORY", "History pictures")):
-        out = QgsProcessingModelOutput(name, label)
-        out.setChildOutputName(child)
-        out.setChildId("runepochs")
-        outputs[name] = out
-    run.setModelOutputs(outputs)
-    m.addChildAlgorithm(run)
-
-    sel = QgsProcessingModelChildAlgorithm("native:extractbyexpression")
-    sel.setChildId("significant")
-    sel.setDescription("Benchmarks with a significant velocity")
-    sel.setPosition(QPointF(200, 320))
-    sel.addParameterSources("INPUT", [Src.fromChildOutput("runepochs", "VELOCITIES")])
-    # a boolean field: true in a memory layer, 1 in a GeoPackage
-    sel.addParameterSources("EXPRESSION", [Src.fromStaticValue('"significant_v"')])
-    out = QgsProcessingModelOutput("significant_velocities",
-                                   "Benchmarks with a significant velocity")
-    out.setChildOutputName("OUTPUT")
-    out.setChildId("significant")
-    sel.setModelOutputs({"significant_velocities": out})
-    m.addChildAlgorithm(sel)
+    _add_parameters(m, [
+        (_survey("Survey file (survey.toml, profileshift/2)"), 120),
+        (_number("alpha", "Significance level alpha", 0.05, 0.0, 1.0), 260),
+        (_number("exaggeration", "Vector exaggeration (0 = automatic)", 0.0), 400),
+    ])
+    _add_child(m, "profileshift:runepochs", "runepochs", "Run a many-series survey file",
+               (200, 190), {
+        "SURVEY": Src.fromModelParameter("survey"), "METHOD": Src.fromStaticValue(0),
+        "ALPHA": Src.fromModelParameter("alpha"),
+        "EXAGGERATION": Src.fromModelParameter("exaggeration"),
+    }, {"series": ("SERIES", "Cumulative shifts per epoch"),
+        "series_vectors": ("SERIES_VECTORS", "Cumulative shift vectors per epoch"),
+        "velocities": ("VELOCITIES", "Velocities"),
+        "history": ("HISTORY", "History pictures")})
+    # significant_v is a boolean field: true in a memory layer, 1 in a GeoPackage
+    _add_child(m, "native:extractbyexpression", "significant",
+               "Benchmarks with a significant velocity", (200, 320),
+               {"INPUT": Src.fromChildOutput("runepochs", "VELOCITIES"),
+                "EXPRESSION": Src.fromStaticValue('"significant_v"')},
+               {"significant_velocities": ("OUTPUT", "Benchmarks with a significant velocity")})
     return m
 
 
