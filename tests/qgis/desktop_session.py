@@ -66,14 +66,21 @@ def render(canvas, timeout=30.0):
     """Redraw the canvas and wait until the render has finished."""
     loop = QEventLoop()
     done = []
-    canvas.mapCanvasRefreshed.connect(lambda: (done.append(1), loop.quit()))
+
+    def refreshed():
+        done.append(1)
+        loop.quit()
+
+    canvas.mapCanvasRefreshed.connect(refreshed)
     QTimer.singleShot(int(timeout * 1000), loop.quit)
     canvas.refreshAllLayers()
     loop.exec_()
-    while canvas.isDrawing():
+    canvas.mapCanvasRefreshed.disconnect(refreshed)
+    deadline = time.time() + timeout
+    while canvas.isDrawing() and time.time() < deadline:
         wait(0.05)
     wait(0.2)
-    return bool(done)
+    return bool(done) and not canvas.isDrawing()
 
 
 @step("plugin")
