@@ -83,8 +83,10 @@ def test_error_ellipses_against_covariance(sE, sN, rho, ex, conf):
     np.testing.assert_allclose(q, k2, rtol=tol)
     # axes: eigenvalues of Q; major axis along the eigenvector of the larger one
     w, V = np.linalg.eigh(Q)
-    np.testing.assert_allclose([a[0] ** 2, b[0] ** 2], [k2 * w[1], k2 * w[0]], rtol=1e-7,
-                               atol=1e-12)
+    # a backward-stable eigen solver errs by about eps * |Q| in absolute terms, so on a
+    # thin ellipse the minor axis has a large relative error (both solvers do)
+    np.testing.assert_allclose([a[0] ** 2, b[0] ** 2], [k2 * w[1], k2 * w[0]], rtol=1e-9,
+                               atol=16 * np.finfo(float).eps * k2 * w[1])
     assert 0.0 <= az[0] < 180.0
     if w[1] - w[0] > 1e-6 * w[1]:
         u = np.array([math.sin(math.radians(az[0])), math.cos(math.radians(az[0]))])
