@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
-"""Build resources/models/profileshift_significant_shifts.model3 with QGIS's
-model API (run with Debian's /usr/bin/python3; QGIS 3.22).
+"""Build the example Processing models in resources/models/ with QGIS's model API
+(run with Debian's /usr/bin/python3; QGIS 3.22).
 
-The model: "Run a survey file" -> "Displacement vectors from shifts" ->
-native:extractbyexpression keeping the vectors whose horizontal shift exceeds
-a threshold (mm) or k times its standard error (sqrt of the trace of the
-plan covariance).  Parameters: survey (file), threshold_mm, k_sigma,
-exaggeration.  Outputs: benchmarks, vectors, significant (selected vectors).
+* profileshift_significant_shifts.model3: "Run a survey file" -> "Displacement
+  vectors from shifts" -> native:extractbyexpression keeping the vectors whose
+  horizontal shift exceeds a threshold (mm) or k times its standard error (sqrt
+  of the trace of the plan covariance).  Parameters: survey (file),
+  threshold_mm, k_sigma, exaggeration.  Outputs: benchmarks, vectors,
+  significant (selected vectors).
+* profileshift_significant_velocities.model3: "Run a many-series survey file"
+  -> its velocities -> native:extractbyexpression keeping the benchmarks whose
+  velocity is significant at the level alpha (the field significant_v).
+  Parameters: survey (file, profileshift/2), alpha, exaggeration.  Outputs:
+  series, series_vectors (temporal), velocities, significant_velocities, and the
+  history pictures folder.
 
-Usage: QT_QPA_PLATFORM=offscreen /usr/bin/python3 tools/make_model.py [OUT.model3]
+Usage: QT_QPA_PLATFORM=offscreen /usr/bin/python3 tools/make_model.py [OUTDIR]
 """
 
 import sys
@@ -17,26 +24,66 @@ from pathlib import Path
 import qgis_session  # tools/, next to this script
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_OUT = ROOT / "resources" / "models" / "profileshift_significant_shifts.model3"
+DEFAULT_DIR = ROOT / "resources" / "models"
 EXPRESSION = ("'\"d_horizontal_mm\" > ' || to_string(@threshold_mm) || "
               "' OR \"d_horizontal_mm\" > ' || to_string(@k_sigma) || "
               "' * sqrt(\"cov_EE_mm2\" + \"cov_NN_mm2\")'")
 
 
-def build_model():
-    from qgis.core import (
-        QgsProcessingModelAlgorithm,
-        QgsProcessingModelChildAlgorithm,
-        QgsProcessingModelChildParameterSource as Src,
-        QgsProcessingModelOutput,
-        QgsProcessingModelParameter,
-        QgsProcessingParameterFile,
-        QgsProcessingParameterNumber,
-    )
-    from qgis.PyQt.QtCore import QPointF
+def _qgis():
+    """qgis.core (imported once QGIS runs)."""
+    from qgis import core
+    return core
 
-    m = QgsProcessingModelAlgorithm("Significant benchmark shifts", "profileshift",
-                                    "profileshift_significant_shifts")
+
+def _add_parameters(m, params):
+    """Model parameters [(QgsProcessingParameter*, x)] along the top row."""
+    from qgis.PyQt.QtCore import QPointF
+    for p, x in params:
+        mp = _qgis().QgsProcessingModelParameter(p.name())
+        mp.setPosition(QPointF(x, 60))
+        m.addModelParameter(p, mp)
+
+
+def _add_child(m, alg_id, child_id, description, xy, sources, outputs):
+    """A child algorithm at ``xy``: ``sources`` {parameter: QgsProcessingModel
+    ChildParameterSource}, ``outputs`` {model output: (child output, label)}."""
+    from qgis.PyQt.QtCore import QPointF
+    q = _qgis()
+    child = q.QgsProcessingModelChildAlgorithm(alg_id)
+    child.setChildId(child_id)
+    child.setDescription(description)
+    child.setPosition(QPointF(*xy))
+    for key, src in sources.items():
+        child.addParameterSources(key, [src])
+    model_outputs = {}
+    for name, (child_output, label) in outputs.items():
+        out = q.QgsProcessingModelOutput(name, label)
+        out.setChildOutputName(child_output)
+        out.setChildId(child_id)
+        model_outputs[name] = out
+    child.setModelOutputs(model_outputs)
+    m.addChildAlgorithm(child)
+
+
+def _number(name, label, default, lo=0.0, hi=None):
+    q = _qgis()
+    args = (name, label, q.QgsProcessingParameterNumber.Double, default, False, lo)
+    return q.QgsProcessingParameterNumber(*(args + ((hi,) if hi is not None else ())))
+
+
+def _survey(label):
+    q = _qgis()
+    return q.QgsProcessingParameterFile("survey", label, q.QgsProcessingParameterFile.File,
+                                        "toml")
+
+
+def build_model():
+    """The model of profileshift_significant_shifts.model3."""
+    q = _qgis()
+    Src = q.QgsProcessingModelChildParameterSource
+    m = q.QgsProcessingModelAlgorithm("Significant benchmark shifts", "profileshift",
+                                      "profileshift_significant_shifts")
     m.setHelpContent({
         "ALG_DESC": "Template: reduce a survey file (profileshift/1), draw its displacement "
                     "vectors and keep those larger than threshold_mm or than k_sigma times "
@@ -47,79 +94,93 @@ def build_model():
         "k_sigma": "... or larger than k_sigma standard errors",
         "exaggeration": "vector exaggeration (0 = automatic)",
     })
-    params = [
-        (QgsProcessingParameterFile("survey", "Survey file (survey.toml)",
-                                    QgsProcessingParameterFile.File, "toml"), 120),
-        (QgsProcessingParameterNumber("threshold_mm", "Threshold (mm)",
-                                      QgsProcessingParameterNumber.Double, 10.0, False, 0.0), 200),
-        (QgsProcessingParameterNumber("k_sigma", "Significance factor k (k sigma)",
-                                      QgsProcessingParameterNumber.Double, 3.0, False, 0.0), 280),
-        (QgsProcessingParameterNumber("exaggeration", "Vector exaggeration (0 = automatic)",
-                                      QgsProcessingParameterNumber.Double, 0.0, False, 0.0), 360),
-    ]
-    for p, x in params:
-        mp = QgsProcessingModelParameter(p.name())
-        mp.setPosition(QPointF(x, 60))
-        m.addModelParameter(p, mp)
-
-    run = QgsProcessingModelChildAlgorithm("profileshift:runsurvey")
-    run.setChildId("runsurvey")
-    run.setDescription("Run a survey file")
-    run.setPosition(QPointF(160, 180))
-    run.addParameterSources("SURVEY", [Src.fromModelParameter("survey")])
-    run.addParameterSources("METHOD", [Src.fromStaticValue(0)])
-    run.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
-    run.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
-    out = QgsProcessingModelOutput("benchmarks", "Benchmark shifts")
-    out.setChildOutputName("OUTPUT")
-    out.setChildId("runsurvey")
-    run.setModelOutputs({"benchmarks": out})
-    m.addChildAlgorithm(run)
-
-    vec = QgsProcessingModelChildAlgorithm("profileshift:displacementvectors")
-    vec.setChildId("vectors")
-    vec.setDescription("Displacement vectors from shifts")
-    vec.setPosition(QPointF(160, 280))
-    vec.addParameterSources("INPUT", [Src.fromChildOutput("runsurvey", "OUTPUT")])
-    vec.addParameterSources("MODE", [Src.fromStaticValue(0)])
-    vec.addParameterSources("EXAGGERATION", [Src.fromModelParameter("exaggeration")])
-    vec.addParameterSources("CONFIDENCE", [Src.fromStaticValue(0.0)])
-    for key, field in (("FIELD_DE", "dE_mm"), ("FIELD_DN", "dN_mm"), ("FIELD_COV_EE", "cov_EE_mm2"),
-                       ("FIELD_COV_EN", "cov_EN_mm2"), ("FIELD_COV_NN", "cov_NN_mm2")):
-        vec.addParameterSources(key, [Src.fromStaticValue(field)])
-    out = QgsProcessingModelOutput("vectors", "Displacement vectors")
-    out.setChildOutputName("VECTORS")
-    out.setChildId("vectors")
-    vec.setModelOutputs({"vectors": out})
-    m.addChildAlgorithm(vec)
-
-    sel = QgsProcessingModelChildAlgorithm("native:extractbyexpression")
-    sel.setChildId("significant")
-    sel.setDescription("Significant or large shifts")
-    sel.setPosition(QPointF(160, 380))
-    sel.addParameterSources("INPUT", [Src.fromChildOutput("vectors", "VECTORS")])
-    sel.addParameterSources("EXPRESSION", [Src.fromExpression(EXPRESSION)])
-    out = QgsProcessingModelOutput("significant", "Significant or large shifts")
-    out.setChildOutputName("OUTPUT")
-    out.setChildId("significant")
-    sel.setModelOutputs({"significant": out})
-    m.addChildAlgorithm(sel)
+    _add_parameters(m, [
+        (_survey("Survey file (survey.toml)"), 120),
+        (_number("threshold_mm", "Threshold (mm)", 10.0), 200),
+        (_number("k_sigma", "Significance factor k (k sigma)", 3.0), 280),
+        (_number("exaggeration", "Vector exaggeration (0 = automatic)", 0.0), 360),
+    ])
+    exaggeration = Src.fromModelParameter("exaggeration")
+    _add_child(m, "profileshift:runsurvey", "runsurvey", "Run a survey file", (160, 180), {
+        "SURVEY": Src.fromModelParameter("survey"), "METHOD": Src.fromStaticValue(0),
+        "EXAGGERATION": exaggeration, "CONFIDENCE": Src.fromStaticValue(0.0),
+    }, {"benchmarks": ("OUTPUT", "Benchmark shifts")})
+    fields = {key: Src.fromStaticValue(field) for key, field in (
+        ("FIELD_DE", "dE_mm"), ("FIELD_DN", "dN_mm"), ("FIELD_COV_EE", "cov_EE_mm2"),
+        ("FIELD_COV_EN", "cov_EN_mm2"), ("FIELD_COV_NN", "cov_NN_mm2"))}
+    _add_child(m, "profileshift:displacementvectors", "vectors",
+               "Displacement vectors from shifts", (160, 280), dict({
+                   "INPUT": Src.fromChildOutput("runsurvey", "OUTPUT"),
+                   "MODE": Src.fromStaticValue(0), "EXAGGERATION": exaggeration,
+                   "CONFIDENCE": Src.fromStaticValue(0.0)}, **fields),
+               {"vectors": ("VECTORS", "Displacement vectors")})
+    _add_child(m, "native:extractbyexpression", "significant", "Significant or large shifts",
+               (160, 380), {"INPUT": Src.fromChildOutput("vectors", "VECTORS"),
+                     "EXPRESSION": Src.fromExpression(EXPRESSION)},
+               {"significant": ("OUTPUT", "Significant or large shifts")})
     return m
+
+
+def build_velocities_model():
+    """The model of profileshift_significant_velocities.model3."""
+    q = _qgis()
+    Src = q.QgsProcessingModelChildParameterSource
+    m = q.QgsProcessingModelAlgorithm("Significant benchmark velocities", "profileshift",
+                                      "profileshift_significant_velocities")
+    m.setHelpContent({
+        "ALG_DESC": "Template: reduce a survey of many series (profileshift/2, or a "
+                    "profileshift/1 file as two epochs) as profileshift epochs does, and "
+                    "keep the benchmarks whose velocity is significant at the level alpha "
+                    "(significant_v: the east, north or vertical velocity differs from 0 by "
+                    "a Student t test). series and series_vectors are temporal layers.",
+        "survey": "survey.toml of the survey (format profileshift/2)",
+        "alpha": "significance level of the velocity test",
+        "exaggeration": "vector exaggeration (0 = automatic)",
+    })
+    _add_parameters(m, [
+        (_survey("Survey file (survey.toml, profileshift/2)"), 120),
+        (_number("alpha", "Significance level alpha", 0.05, 0.0, 1.0), 260),
+        (_number("exaggeration", "Vector exaggeration (0 = automatic)", 0.0), 400),
+    ])
+    _add_child(m, "profileshift:runepochs", "runepochs", "Run a many-series survey file",
+               (200, 190), {
+        "SURVEY": Src.fromModelParameter("survey"), "METHOD": Src.fromStaticValue(0),
+        "ALPHA": Src.fromModelParameter("alpha"),
+        "EXAGGERATION": Src.fromModelParameter("exaggeration"),
+    }, {"series": ("SERIES", "Cumulative shifts per epoch"),
+        "series_vectors": ("SERIES_VECTORS", "Cumulative shift vectors per epoch"),
+        "velocities": ("VELOCITIES", "Velocities"),
+        "history": ("HISTORY", "History pictures")})
+    # significant_v is a boolean field: true in a memory layer, 1 in a GeoPackage
+    _add_child(m, "native:extractbyexpression", "significant",
+               "Benchmarks with a significant velocity", (200, 320),
+               {"INPUT": Src.fromChildOutput("runepochs", "VELOCITIES"),
+                "EXPRESSION": Src.fromStaticValue('"significant_v"')},
+               {"significant_velocities": ("OUTPUT", "Benchmarks with a significant velocity")})
+    return m
+
+
+MODELS = (("profileshift_significant_shifts.model3", build_model),
+          ("profileshift_significant_velocities.model3", build_velocities_model))
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    target = Path(argv[0]) if argv else DEFAULT_OUT
+    folder = Path(argv[0]) if argv else DEFAULT_DIR
     app, plugin = qgis_session.start(ROOT)   # the child algorithms must resolve
-    model = build_model()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    if not model.toFile(str(target)):
-        print("could not write %s" % target, file=sys.stderr)
-        return 1
-    print(target)
-    model = None
+    folder.mkdir(parents=True, exist_ok=True)
+    status = 0
+    for name, build in MODELS:
+        model = build()
+        target = folder / name
+        if not model.toFile(str(target)):
+            print("could not write %s" % target, file=sys.stderr)
+            status = 1
+        else:
+            print(target)
+        model = None
     qgis_session.stop(app, plugin)
-    return 0
+    return status
 
 
 if __name__ == "__main__":

@@ -47,6 +47,7 @@ class OutputRequest:
     overwrite: bool = False
     all_profiles: bool = False
     dem: str = None
+    extra: dict = field(default_factory=dict)   # further files {name: text}, e.g. a record
 
 
 def picture_plan(results, request):
@@ -145,7 +146,7 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     pictures = request.pictures
     bar = progress or ProgressBar(False)
     pics, sections, _ = picture_plan(results, request)
-    names = output_names(formats, layers, pics)
+    names = output_names(formats, layers, pics) + list(request.extra)
     prepare_outdir(outdir, names, request.overwrite, inputs)
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
@@ -177,6 +178,9 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
                 tick(len(written) - done[0])
             if pictures:
                 written += _write_pictures(batch, results, scale, sections, terrain, tick)
+            for name, text in request.extra.items():
+                batch.write(name, text)
+                written.append(name)
     bar.close()
     return [os.path.join(outdir, n) for n in written]
 
@@ -234,9 +238,9 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
     paths."""
     from .atomic import AtomicBatch, prepare_outdir
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
+    from .epochs_plot import picture_name
     profiles = [p["id"] for p in res.meta["profiles"]]
-    from .pictures import safe_name
-    pics = [f"history_{safe_name(p)}.png" for p in profiles] if pictures else []
+    pics = [picture_name(p) for p in profiles] if pictures else []
     names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
              + pics)
     prepare_outdir(out, names, overwrite, inputs)
