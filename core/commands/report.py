@@ -70,7 +70,7 @@ def run_report(args):
     if _is_many_series(args.survey):
         results, survey, epochs, inputs = _reduce_series(args.survey, args.method)
     else:
-        survey, results = load_and_reduce(args.survey, args.method, bar)
+        survey, results = load_and_reduce(args.survey, args.method, bar, args=args)
         epochs = None
         inputs = [os.path.abspath(args.survey)] + list(
             survey.options.get("table_paths", {}).values())
@@ -86,8 +86,9 @@ def run_report(args):
     if not args.quiet:
         for w in results.meta.get("warnings", []):
             print(f"warning: {w}")
-        print(f"{results.meta.get('survey')}: report of {len(results)} benchmarks in "
-              f"{len(results.meta.get('profiles', []))} profiles")
+        npf = len(results.meta.get("profiles", []))
+        print(f"{results.meta.get('survey')}: report of {len(results)} benchmarks in {npf} "
+              f"profile{'s' * (npf != 1)}")
         for w in written:
             print(f"wrote {w}")
     return 0
