@@ -80,14 +80,6 @@ def test_section_terrain_is_the_dem_along_the_common_line(tmp_path, demo, surfac
     assert np.ptp(want) > 10.0                       # the line does cross relief
 
 
-def test_section_terrain_with_the_rasterio_and_the_gdal_reader_agree(tmp_path, demo):
-    pytest.importorskip("osgeo.gdal")                # only where GDAL's bindings exist
-    dem = write_dem(tmp_path / "dem.tif", bowl)
-    a = open_dem(dem, demo, backend="rasterio").section(demo.meta["profiles"][0])
-    b = open_dem(dem, demo, backend="gdal").section(demo.meta["profiles"][0])
-    assert np.allclose(a[1], b[1], atol=1e-9)
-
-
 def test_sample_bilinear_between_pixel_centres():
     z = np.array([[0.0, 10.0], [20.0, 30.0]])
     gt = (100.0, 1.0, 0.0, 200.0, 0.0, -1.0)        # centres at x 100.5, 101.5; y 199.5, 198.5

@@ -141,7 +141,7 @@ def _qt_block(b, page_width):
         _, path, caption, width = b
         with open(path, "rb") as fh:
             data = base64.b64encode(fh.read()).decode("ascii")
-        return (f'<p><img width="{int(page_width * width * 0.85)}" '
+        return (f'<p><img width="{int(page_width * width * 0.8)}" '
                 f'src="data:image/png;base64,{data}">'
                 f'<br><span style="font-size:7pt;color:#444444">{_e(caption)}</span></p>')
     if kind == "break":
@@ -157,10 +157,10 @@ def _qt_block(b, page_width):
             rows.append(f"<tr{bg}>" + "".join(
                 f'<td align="{"right" if n else "left"}">{wt.format(_e(v))}</td>'
                 for v, n in zip(row, num)) + "</tr>")
-        note = f'<p style="font-size:7pt">{_e(t.note)}</p>' if t.note else ""
-        return (f"<p><b>{_e(t.caption)}</b></p><table width=\"100%\" border=\"1\" "
+        note = f" <i>({_e(t.note)})</i>" if t.note else ""
+        return (f"<p><b>{_e(t.caption)}</b>{note}</p><table width=\"100%\" border=\"1\" "
                 f"cellspacing=\"0\" cellpadding=\"2\"><thead><tr>{head}</tr></thead>"
-                f"{''.join(rows)}</table>{note}")
+                f"{''.join(rows)}</table>")
     if kind == "kv":
         rows = "".join(f'<tr><th align="left" bgcolor="#f5f5f5">{_e(k)}</th><td>{_e(v)}</td>'
                        "</tr>" for k, v in b[1])

@@ -65,3 +65,31 @@ def test_report_with_a_dem_without_crs_writes_nothing(run_algorithm, tmp_path):
     msg = str(e.value)
     assert "\n" not in msg and "nocrs.tif" in msg and "has no CRS" in msg
     assert not html.exists()
+
+
+def test_gdal_reader_gives_the_dem_along_the_common_line(tmp_path):
+    """The terrain read by GDAL's bindings (the reader inside QGIS) of a plane in
+    EPSG:4326: the section equals the plane at the common line's points, turned to
+    lon/lat by QGIS's own transformation."""
+    from qgis.core import (QgsCoordinateReferenceSystem, QgsCoordinateTransform,
+                           QgsPointXY, QgsProject)
+    from demo_layers import core
+    dem_mod, survey_mod, dispatch = core("outputs.dem"), core("input.survey"), \
+        core("method.dispatch")
+    res = dispatch.reduce_survey(survey_mod.read_survey(demo_dir() / "survey.toml"))
+    path = _dem(tmp_path / "plane.tif")
+    terrain = dem_mod.open_dem(path, res, backend="gdal")
+    p = res.meta["profiles"][0]
+    ch, h = terrain.section(p)
+    tr = QgsCoordinateTransform(QgsCoordinateReferenceSystem("EPSG:32635"),
+                                QgsCoordinateReferenceSystem("EPSG:4326"), QgsProject.instance())
+    n, res_deg, lon0, lat0 = 400, 3e-5, 24.966, 48.928
+    x0, y0 = lon0 - n * res_deg / 2, lat0 + n * res_deg / 2
+    want = []
+    for t in ch / p["length_m"]:
+        q = tr.transform(QgsPointXY(p["E"][0] + t * (p["E"][1] - p["E"][0]),
+                                    p["N"][0] + t * (p["N"][1] - p["N"][0])))
+        col, row = (q.x() - x0) / res_deg - 0.5, (y0 - q.y()) / res_deg - 0.5
+        want.append(600.0 + 0.05 * col - 0.08 * row)
+    assert np.max(np.abs(h - np.array(want))) < 1e-6
+    assert np.ptp(want) > 5.0
