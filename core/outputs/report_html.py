@@ -50,7 +50,13 @@ def _e(s):
     return html.escape(str(s), quote=True)
 
 
-def _block_html(block, nav_ids):
+def png_data_uri(path):
+    """The PNG file ``path`` as a ``data:`` URI."""
+    with open(path, "rb") as fh:
+        return "data:image/png;base64," + base64.b64encode(fh.read()).decode("ascii")
+
+
+def _block_html(block):
     kind = block[0]
     if kind == "h":
         _, level, text, anchor = block
@@ -66,10 +72,8 @@ def _block_html(block, nav_ids):
         return _table_html(block[1])
     if kind == "figure":
         _, path, caption, width = block
-        with open(path, "rb") as fh:
-            data = base64.b64encode(fh.read()).decode("ascii")
         return (f'<figure><img alt="{_e(caption)}" style="width:{100 * width:.0f}%" '
-                f'src="data:image/png;base64,{data}"><figcaption>{_e(caption)}</figcaption>'
+                f'src="{png_data_uri(path)}"><figcaption>{_e(caption)}</figcaption>'
                 "</figure>\n")
     if kind == "break":
         return '<div class="pagebreak"></div>\n'
@@ -110,7 +114,7 @@ def write_html(report, path, progress=None):
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(_head(report))
         for k, b in enumerate(report.blocks):
-            fh.write(_block_html(b, None))
+            fh.write(_block_html(b))
             if progress and k % 20 == 0:
                 progress(k / n)
         fh.write("</body></html>\n")
@@ -120,7 +124,7 @@ def write_html(report, path, progress=None):
 
 def html_text(report):
     """The whole page as a string (for small reports and for Qt's QTextDocument)."""
-    return _head(report) + "".join(_block_html(b, None) for b in report.blocks) + \
+    return _head(report) + "".join(_block_html(b) for b in report.blocks) + \
         "</body></html>\n"
 
 
@@ -139,10 +143,7 @@ def _qt_block(b, page_width):
     kind = b[0]
     if kind == "figure":
         _, path, caption, width = b
-        with open(path, "rb") as fh:
-            data = base64.b64encode(fh.read()).decode("ascii")
-        return (f'<p><img width="{int(page_width * width * 0.8)}" '
-                f'src="data:image/png;base64,{data}">'
+        return (f'<p><img width="{int(page_width * width * 0.8)}" src="{png_data_uri(path)}">'
                 f'<br><span style="font-size:7pt;color:#444444">{_e(caption)}</span></p>')
     if kind == "break":
         return '<p style="page-break-before:always"></p>'
@@ -165,4 +166,4 @@ def _qt_block(b, page_width):
         rows = "".join(f'<tr><th align="left" bgcolor="#f5f5f5">{_e(k)}</th><td>{_e(v)}</td>'
                        "</tr>" for k, v in b[1])
         return f'<table width="100%" border="1" cellspacing="0" cellpadding="2">{rows}</table>'
-    return _block_html(b, None)
+    return _block_html(b)
