@@ -78,7 +78,9 @@ def _print_details(res):
                   f"{a['true_azimuth_deg']:.4f} deg, combined grid factor "
                   f"{a['grid_scale']:.8f}")
     cs = res.meta.get("crs_site")
-    if cs:
+    if cs and cs.get("lon") is None:     # a local grid: no geographic base
+        print(f"CRS {cs['crs']} ({cs['crs_name']}): {cs['grid_scale_source']}")
+    elif cs:
         print(f"CRS {cs['crs']} ({cs['crs_name']}) at lon {cs['lon']:.5f}, lat "
               f"{cs['lat']:.5f}: scale {cs['scale']:.8f}, height factor "
               f"{cs['height_factor']:.8f}, combined {cs['combined']:.8f}, meridian "

@@ -2,6 +2,11 @@
 
 This module is an edge: the numerical core never needs it, and inside QGIS
 the plugin asks QGIS for the same facts (``QgsCoordinateReferenceSystem``).
+
+Accepted: any definition pyproj reads (``EPSG:n``, a PROJ string, WKT) of a
+projected CRS in metres, or of a local engineering grid in metres (an
+``ENGCRS`` / ``LOCAL_CS``: a site grid with no geographic base), which is a
+ground grid: k = 1 (:func:`.gridscale.local_grid_factors`).
 """
 
 import os
@@ -9,10 +14,12 @@ import os
 import numpy as np
 
 from .errors import SurveyError
-from .gridscale import add_crs_lineage, alignment_sites, combined_factor
+from .gridscale import (add_crs_lineage, alignment_sites, combined_factor, grid_scale_source,
+                        local_grid_factors, site_facts)
 
 __all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
-           "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage"]
+           "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage", "is_local_grid",
+           "crs_where"]
 
 
 def _pyproj():
@@ -49,7 +56,7 @@ def check_projected_metres(crs, where=None, lonlat=None):
         raise SurveyError(f"unknown CRS {crs!r}: expected a projected CRS in metres such as "
                           "EPSG:32635", file, line, key) from None
     hint = f" such as {_suggest_utm(*lonlat)}" if lonlat else " (e.g. the UTM zone of the site)"
-    if not c.is_projected:
+    if not c.is_projected and not is_local_grid(c):
         raise SurveyError(f"CRS {crs!r} ({c.name}) is not projected: benchmark coordinates "
                           f"must be in a projected CRS in metres{hint}", file, line, key)
     units = {ax.unit_name for ax in c.axis_info[:2]}
@@ -57,6 +64,11 @@ def check_projected_metres(crs, where=None, lonlat=None):
         raise SurveyError(f"CRS {crs!r} ({c.name}) has axis units {', '.join(sorted(units))}: "
                           f"expected metres{hint}", file, line, key)
     return c
+
+
+def is_local_grid(c):
+    """True for a pyproj CRS that is a local engineering grid (no geographic base)."""
+    return bool(getattr(c, "is_engineering", False)) or c.type_name == "Engineering CRS"
 
 
 def site_factors(crs, E, N, H=None):
@@ -72,6 +84,8 @@ def site_factors(crs, E, N, H=None):
     """
     pyproj = _pyproj()
     c = pyproj.CRS.from_user_input(crs)
+    if is_local_grid(c):
+        return local_grid_factors(E, N, H)
     proj = pyproj.Proj(c)
     tr = pyproj.Transformer.from_crs(c, c.geodetic_crs, always_xy=True)
     lon, lat = tr.transform(np.asarray(E, float), np.asarray(N, float))
@@ -131,10 +145,8 @@ def site_report(crs, E, N, H=None):
     E, N = np.asarray(E, float), np.asarray(N, float)
     Hm = None if H is None else [float(np.nanmean(np.asarray(H, float)))]
     f = site_factors(crs, [float(np.nanmean(E))], [float(np.nanmean(N))], Hm)
-    return dict(crs=str(crs), crs_name=pyproj.CRS.from_user_input(crs).name,
-                lon=float(f["lon"][0]), lat=float(f["lat"][0]), scale=float(f["scale"][0]),
-                height_factor=float(f["height_factor"][0]), combined=float(f["combined"][0]),
-                convergence_deg=float(f["convergence_deg"][0]))
+    c = pyproj.CRS.from_user_input(crs)
+    return site_facts(crs, c.name, f, is_local_grid(c))
 
 
 def _crs_line(survey):
@@ -149,6 +161,11 @@ def _crs_line(survey):
     return None
 
 
+def crs_where(survey):
+    """(file, line, key) of the survey's ``crs`` for messages."""
+    return (os.path.basename(survey.source), _crs_line(survey), "crs")
+
+
 def survey_grid_scale(survey):
     """Check the survey CRS (pyproj) and return the combined factor per alignment.
 
@@ -156,8 +173,7 @@ def survey_grid_scale(survey):
     factor at the centre of its benchmarks (a float).
     """
     bm = survey.benchmarks
-    check_survey_crs(survey.crs, bm.E, bm.N,
-                     (os.path.basename(survey.source), _crs_line(survey), "crs"))
+    check_survey_crs(survey.crs, bm.E, bm.N, crs_where(survey))
     if survey.options.get("grid_scale") is not None:
         return float(survey.options["grid_scale"])
     k = site_factors(survey.crs, *alignment_sites(survey))["combined"]
@@ -171,4 +187,7 @@ def add_survey_crs_lineage(survey, results):
     conv = []
     if survey.alignments:
         conv = site_factors(survey.crs, *alignment_sites(survey)[:2])["convergence_deg"]
-    add_crs_lineage(results.meta, site_report(survey.crs, bm.E, bm.N, bm.H), conv)
+    site = site_report(survey.crs, bm.E, bm.N, bm.H)
+    if survey.options.get("grid_scale") is not None:
+        site["grid_scale_source"] = grid_scale_source(given=True)
+    add_crs_lineage(results.meta, site, conv)
