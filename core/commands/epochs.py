@@ -8,6 +8,8 @@ import argparse
 import math
 import os
 
+from .options import METHOD_CHOICES
+
 __all__ = ["add_command", "run_epochs", "run_demo_epochs", "DEMO_SUBDIR"]
 
 #: folder of ``profileshift demo -o OUT`` receiving the four-series demo
@@ -30,7 +32,7 @@ def add_command(sub):
                    help="use the bundled four-series example survey")
     e.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                    help="output folder (created if missing)")
-    e.add_argument("--method", choices=["rigorous", "paper"],
+    e.add_argument("--method", choices=list(METHOD_CHOICES),
                    help="override the survey's [options] method")
     e.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     e.add_argument("--no-pictures", action="store_true", help="write no history pictures")

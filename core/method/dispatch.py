@@ -55,7 +55,7 @@ def reduce_survey(survey, method=None, grid_scale=1.0, progress=None, alpha=0.05
     if not survey.alignments:
         res = geodetic_only_results(survey, grid_scale)
     elif method == "adjusted":
-        res = reduce_adjusted(survey, grid_scale=grid_scale, progress=progress)
+        res = reduce_adjusted(survey, grid_scale=grid_scale, progress=progress, alpha=alpha)
     else:
         res = reduce_photogrammetric(survey, method, grid_scale, progress)
     if not significance:

@@ -131,12 +131,15 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     for name, fn in (("alignments", L.alignment_lines), ("profiles", L.profile_lines)):
         if name in layers:
             coords, attrs = fn(meta)
-            out[name] = ({k: np.asarray(v, dtype=object if k in ("id", "profile", "station",
-                                                                  "target", "controls",
-                                                                  "orientation", "first",
-                                                                  "last") else float)
+            out[name] = ({k: np.asarray(v, dtype=_LINE_TYPES.get(k, float))
                           for k, v in attrs.items()}, coords)
     return out
+
+
+# the line layers' fields that are not floats
+_LINE_TYPES = dict.fromkeys(("id", "profile", "station", "target", "controls", "orientation",
+                             "first", "last", "w_max_point", "snooping_rejects"), object)
+_LINE_TYPES.update(chi2_passed=bool, redundancy=np.int64, iterations=np.int64)
 
 
 def _geometry(kind, coords):

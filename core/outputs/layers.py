@@ -19,7 +19,7 @@ from ..statistics.significance import error_ellipse
 
 __all__ = ["vector_lines", "vector_tips", "choose_exaggeration", "nice_number",
            "error_ellipses", "ellipse_parameters", "alignment_lines", "profile_lines",
-           "variance_along", "LAYER_NAMES"]
+           "variance_along", "w_test_table", "ADJUSTMENT_FIELDS", "LAYER_NAMES"]
 
 #: layer names, in drawing order (bottom first)
 from .layer_names import LAYER_NAMES  # noqa: E402  (shared with the CLI)
@@ -203,7 +203,78 @@ def alignment_lines(meta):
     attrs["grid_length_m"] = list(np.hypot(coords[:, 1, 0] - coords[:, 0, 0],
                                            coords[:, 1, 1] - coords[:, 0, 1]))
     _true_azimuth(meta, attrs, [it.get("convergence_deg") for it in items])
+    if items and all("adjustment" in it for it in items):
+        attrs.update(_adjustment_attrs(items))
     return coords, attrs
+
+
+#: fields the adjusted method adds to the alignments layer (one value per alignment)
+ADJUSTMENT_FIELDS = ("variance_factor", "sigma0", "redundancy", "vtpv", "chi2_p_value",
+                     "chi2_passed", "chi2_alpha", "w_critical", "w_max", "w_max_point",
+                     "snooping_rejects", "iterations")
+
+
+def _w_rows(item):
+    """(point id, role, component, w, redundancy number) of one alignment's w-tests:
+    its station, target and controls, components across, along, up."""
+    info = item["adjustment"]
+    out = []
+    for name, t in info.get("w_test", {}).items():
+        pid = item["station"] if name == "station" else item["target"] if name == "target" \
+            else name
+        role = name if name in ("station", "target") else "control"
+        for j, comp in enumerate(("across", "along", "up")):
+            w = t.get(comp)
+            r = t.get("redundancy", [None] * 3)[j]
+            out.append((pid, role, comp, np.nan if w is None else float(w),
+                        np.nan if r is None else float(r)))
+    return out
+
+
+def _adjustment_attrs(items):
+    """Variance factor, its chi-square test and the largest w-test per alignment."""
+    a = {k: [] for k in ADJUSTMENT_FIELDS}
+    for it in items:
+        info = it["adjustment"]
+        rows = [r for r in _w_rows(it) if np.isfinite(r[3])]
+        worst = max(rows, key=lambda r: abs(r[3])) if rows else None
+        a["variance_factor"].append(info.get("variance_factor"))
+        a["sigma0"].append(info.get("sigma0"))
+        a["redundancy"].append(info.get("redundancy"))
+        a["vtpv"].append(info.get("vtpv"))
+        a["chi2_p_value"].append(info.get("global_test_p_value"))
+        a["chi2_passed"].append(info.get("global_test_passed"))
+        a["chi2_alpha"].append(info.get("global_test_alpha"))
+        a["w_critical"].append(info.get("w_critical"))
+        a["w_max"].append(abs(worst[3]) if worst else np.nan)
+        a["w_max_point"].append(worst[0] if worst else "")
+        a["snooping_rejects"].append(info.get("snooping_rejects") or "")
+        a["iterations"].append(info.get("iterations"))
+    return a
+
+
+def w_test_table(meta):
+    """Baarda's w-tests of the adjusted method, one row per alignment, base
+    point (station, target, controls) and component (across, along, up).
+
+    Returns
+    -------
+    dict of lists ``alignment``, ``id``, ``role``, ``component``, ``w``
+    (standardised residual of the geodetic shift; NaN where it has no
+    redundancy), ``redundancy_number``, ``w_critical`` and ``rejected``
+    (|w| above the critical value); empty lists for the other methods.
+    """
+    cols = {k: [] for k in ("alignment", "id", "role", "component", "w", "redundancy_number",
+                            "w_critical", "rejected")}
+    for it in meta.get("alignments", []):
+        if "adjustment" not in it:
+            continue
+        crit = float(it["adjustment"].get("w_critical", np.nan))
+        for pid, role, comp, w, r in _w_rows(it):
+            for k, v in zip(cols, (it["id"], pid, role, comp, w, r, crit,
+                                   bool(np.isfinite(w) and abs(w) > crit))):
+                cols[k].append(v)
+    return cols
 
 
 def profile_lines(meta):
