@@ -71,6 +71,9 @@ def test_combined_factor_matches_pyproj_site_factors():
     E, N = tr.transform(27.3, 48.9)
     k, scale, hf = combined_factor([fac.meridional_scale], [fac.parallel_scale], [600.0])
     ref = site_factors("EPSG:32635", [E], [N], [600.0])
-    np.testing.assert_allclose(k, ref["combined"], rtol=1e-13)
-    np.testing.assert_allclose(scale, ref["scale"], rtol=1e-13)
+    # site_factors differences the projection itself (gridscale.numeric_factors);
+    # PROJ's get_factors is good to ~5e-11 (its meridional and parallel scale of
+    # this conformal projection differ by that much)
+    np.testing.assert_allclose(k, ref["combined"], rtol=2e-10)
+    np.testing.assert_allclose(scale, ref["scale"], rtol=2e-10)
     assert site_centre([1.0, 3.0], [2.0, np.nan], [5.0, 7.0]) == (2.0, 2.0, 6.0)

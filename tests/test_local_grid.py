@@ -100,6 +100,34 @@ def test_numeric_factors_equal_pyproj(crs, lon, lat):
     a, es = el.semi_major_metre, 1 - (el.semi_minor_metre / el.semi_major_metre) ** 2
     f = numeric_factors(lambda lo, la: fwd.transform(lo, la), [lon], [lat], a, es)
     p = pyproj.Proj(c).get_factors(lon, lat)
-    assert f["meridional_scale"][0] == pytest.approx(p.meridional_scale, rel=1e-10)
-    assert f["parallel_scale"][0] == pytest.approx(p.parallel_scale, rel=1e-10)
-    assert f["convergence_deg"][0] == pytest.approx(p.meridian_convergence, abs=1e-7)
+    # PROJ's own differences (one step of 1e-5 rad) are good to ~5e-11
+    assert f["meridional_scale"][0] == pytest.approx(p.meridional_scale, rel=2e-10)
+    assert f["parallel_scale"][0] == pytest.approx(p.parallel_scale, rel=2e-10)
+    assert f["convergence_deg"][0] == pytest.approx(p.meridian_convergence, abs=1e-8)
+
+
+@pytest.mark.parametrize("lon,lat", [(2.0, 46.0), (4.5, 10.0), (-3.0, 60.0)])
+def test_site_factors_of_spheres_are_exact(lon, lat):
+    """Transverse Mercator and Lambert conformal conic on a sphere (exact formulas)."""
+    from profileshift.input.crs import site_factors
+    R = 6371000.0
+    p, t = np.radians(lat), np.radians(lon)
+    tm = f"+proj=tmerc +R={R} +lon_0=0 +k_0=1 +units=m +no_defs"
+    E, N = pyproj.Transformer.from_crs("+proj=longlat +R=6371000", tm,
+                                       always_xy=True).transform(lon, lat)
+    f = site_factors(tm, [E], [N])
+    B = np.cos(p) * np.sin(t)
+    assert f["scale"][0] == pytest.approx(1 / np.sqrt(1 - B * B), rel=5e-12)
+    assert f["convergence_deg"][0] == pytest.approx(
+        np.degrees(np.arctan(np.tan(t) * np.sin(p))), abs=5e-11)
+    p1, p2 = np.radians(20.0), np.radians(50.0)
+    lcc = f"+proj=lcc +R={R} +lat_1=20 +lat_2=50 +lat_0=35 +lon_0=0 +units=m +no_defs"
+    E, N = pyproj.Transformer.from_crs("+proj=longlat +R=6371000", lcc,
+                                       always_xy=True).transform(lon, lat)
+    f = site_factors(lcc, [E], [N])
+    tq = lambda x: np.tan(np.pi / 4 + x / 2)  # noqa: E731
+    n = np.log(np.cos(p1) / np.cos(p2)) / np.log(tq(p2) / tq(p1))
+    F = np.cos(p1) * tq(p1) ** n / n
+    k = F * n / (np.cos(p) * tq(p) ** n)
+    assert f["scale"][0] == pytest.approx(k, rel=5e-12)
+    assert f["convergence_deg"][0] == pytest.approx(np.degrees(n * t), abs=5e-11)

@@ -14,8 +14,9 @@ import os
 import numpy as np
 
 from .errors import SurveyError
-from .gridscale import (add_crs_lineage, alignment_sites, combined_factor, grid_scale_source,
-                        local_grid_factors, site_facts)
+from .gridscale import (add_crs_lineage, alignment_sites, combined_factor,
+                        eccentricity_squared, grid_scale_source, local_grid_factors,
+                        numeric_factors, site_facts)
 
 __all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
            "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage", "is_local_grid",
@@ -74,6 +75,10 @@ def is_local_grid(c):
 def site_factors(crs, E, N, H=None):
     """Grid scale, meridian convergence and combined factor at points.
 
+    The projection's factors from its forward transform
+    (:func:`.gridscale.numeric_factors`, the plugin's formula too), at the
+    position in the CRS's own geographic CRS.
+
     Returns
     -------
     dict with arrays ``scale`` (point scale factor of the projection),
@@ -86,13 +91,15 @@ def site_factors(crs, E, N, H=None):
     c = pyproj.CRS.from_user_input(crs)
     if is_local_grid(c):
         return local_grid_factors(E, N, H)
-    proj = pyproj.Proj(c)
-    tr = pyproj.Transformer.from_crs(c, c.geodetic_crs, always_xy=True)
-    lon, lat = tr.transform(np.asarray(E, float), np.asarray(N, float))
-    fac = proj.get_factors(lon, lat)
-    combined, scale, hf = combined_factor(fac.meridional_scale, fac.parallel_scale, H)
-    return dict(scale=scale, convergence_deg=np.asarray(fac.meridian_convergence),
-                height_factor=hf, combined=combined, lon=lon, lat=lat)
+    inverse = pyproj.Transformer.from_crs(c, c.geodetic_crs, always_xy=True)
+    forward = pyproj.Transformer.from_crs(c.geodetic_crs, c, always_xy=True)
+    lon, lat = inverse.transform(np.asarray(E, float), np.asarray(N, float))
+    el = c.ellipsoid
+    fac = numeric_factors(forward.transform, lon, lat, el.semi_major_metre,
+                          eccentricity_squared(el.inverse_flattening))
+    combined, scale, hf = combined_factor(fac["meridional_scale"], fac["parallel_scale"], H)
+    return dict(scale=scale, convergence_deg=fac["convergence_deg"], height_factor=hf,
+                combined=combined, lon=np.atleast_1d(lon), lat=np.atleast_1d(lat))
 
 
 def site_lonlat(crs, E, N):

@@ -1,19 +1,20 @@
 """Where the grid scale is evaluated and how the factors combine (numpy only).
 
-The CLI asks pyproj (:mod:`.crs`) and the QGIS plugin asks QGIS
-(``QgsCoordinateReferenceSystem.factors``) for the projection's meridional
-and parallel scale and the meridian convergence; both evaluate them at the
-points :func:`alignment_sites` gives and combine them with
-:func:`combined_factor`, so the two front ends reduce with the same k.
+One formula for both front ends: :func:`numeric_factors` takes the
+projection's meridional and parallel scale and the meridian convergence from
+its forward transform alone (central differences, Richardson-extrapolated,
+and the ellipsoid's radii of curvature).  The CLI feeds it pyproj's
+transforms (:mod:`.crs`), the QGIS plugin QGIS's (``QgsCoordinateTransform``),
+both PROJ underneath, so the two reduce with the same k for any projected CRS
+(EPSG code, PROJ string, WKT), to PROJ's transform rounding.  The factors are
+evaluated at the points :func:`alignment_sites` gives and combined by
+:func:`combined_factor`:
 
 * point scale = sqrt(meridional * parallel) (conformal projections: equal);
 * height factor = R / (R + H) with R = :data:`EARTH_RADIUS_M`;
 * combined k = point scale * height factor; ground distance = grid / k.
 
-Where QGIS gives no factors, :func:`numeric_factors` computes them as PROJ
-does (``pj_factors``: central differences of the forward projection, the
-ellipsoid's radii of curvature), from any forward transform.  A local
-engineering grid (an ``ENGCRS``: no geographic base) is a ground grid:
+A local engineering grid (an ``ENGCRS``: no geographic base) is a ground grid:
 :func:`local_grid_factors` gives k = 1 (no point scale, no height factor) and
 no meridian convergence.  :func:`grid_scale_source` says in the lineage which
 of these gave k.
@@ -23,10 +24,10 @@ import numpy as np
 
 __all__ = ["alignment_sites", "site_centre", "combined_factor", "add_crs_lineage",
            "EARTH_RADIUS_M", "local_grid_factors", "numeric_factors", "grid_scale_source",
-           "PROJ_DERIVATIVE_STEP_RAD", "site_facts"]
+           "FACTOR_STEP_RAD", "site_facts", "eccentricity_squared"]
 
 EARTH_RADIUS_M = 6371000.0    # mean radius for the height factor R / (R + H)
-PROJ_DERIVATIVE_STEP_RAD = 1e-5   # PROJ's step of the numerical derivatives (pj_factors)
+FACTOR_STEP_RAD = 1e-4        # step h of the differences (2h for the extrapolation)
 
 
 def alignment_sites(survey):
@@ -77,14 +78,37 @@ def local_grid_factors(E, N, H=None):
                 lat=np.full(n, np.nan))
 
 
-def numeric_factors(forward, lon_deg, lat_deg, a, es, h=PROJ_DERIVATIVE_STEP_RAD):
+def eccentricity_squared(inverse_flattening):
+    """e^2 = f (2 - f) of an ellipsoid from its inverse flattening 1/f (0: a sphere)."""
+    rf = float(inverse_flattening or 0.0)
+    f = 1.0 / rf if rf > 0 else 0.0
+    return f * (2.0 - f)
+
+
+def _derivatives(forward, lon, lat, a, h):
+    """x_lambda, y_lambda, x_phi, y_phi (per radian, in units of ``a``): central
+    differences over the four corners (lon +- h, lat +- h), as PROJ's pj_deriv."""
+    hd = np.degrees(h)
+    corners = [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]
+    x, y = zip(*(forward(lon + sl * hd, lat + sp * hd) for sl, sp in corners))
+    x = [np.asarray(v, float) / a for v in x]
+    y = [np.asarray(v, float) / a for v in y]
+    return ((x[0] + x[1] - x[2] - x[3]) / (4 * h), (y[0] + y[1] - y[2] - y[3]) / (4 * h),
+            (x[0] - x[1] - x[2] + x[3]) / (4 * h), (y[0] - y[1] - y[2] + y[3]) / (4 * h))
+
+
+def numeric_factors(forward, lon_deg, lat_deg, a, es, h=FACTOR_STEP_RAD):
     """Meridional and parallel scale and meridian convergence of any projection.
 
-    PROJ's ``pj_factors`` (what pyproj's ``get_factors`` and QGIS's
-    ``QgsCoordinateReferenceSystem.factors`` return), from the forward
-    projection alone: central differences over the four corners
-    (lon +- h, lat +- h) give the derivatives of x, y by longitude and
-    latitude, and the radii of curvature of the ellipsoid turn them into scales.
+    What PROJ's ``pj_factors`` returns (pyproj's ``get_factors``, QGIS's
+    ``QgsCoordinateReferenceSystem.factors``), from the forward projection
+    alone: the derivatives of x, y by longitude and latitude from central
+    differences over the four corners (lon +- h, lat +- h), extrapolated from
+    the steps h and 2h (Richardson: the h^2 error cancels), and the radii of
+    curvature of the ellipsoid to turn them into scales.  PROJ differences
+    once with h = 1e-5 rad: its meridional and parallel scales of a conformal
+    projection differ by ~3e-11; here by ~1e-12, the rounding of metre
+    coordinates over the step.
 
     Parameters
     ----------
@@ -98,7 +122,7 @@ def numeric_factors(forward, lon_deg, lat_deg, a, es, h=PROJ_DERIVATIVE_STEP_RAD
     es : float
         Its first eccentricity squared (0 for a sphere).
     h : float
-        Step, radians (PROJ's default).
+        Step, radians.
 
     Returns
     -------
@@ -111,15 +135,9 @@ def numeric_factors(forward, lon_deg, lat_deg, a, es, h=PROJ_DERIVATIVE_STEP_RAD
     """
     lon = np.atleast_1d(np.asarray(lon_deg, float))
     lat = np.atleast_1d(np.asarray(lat_deg, float))
-    hd = np.degrees(h)
-    corners = [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]
-    x, y = zip(*(forward(lon + sl * hd, lat + sp * hd) for sl, sp in corners))
-    x = [np.asarray(v, float) / a for v in x]
-    y = [np.asarray(v, float) / a for v in y]
-    x_l = (x[0] + x[1] - x[2] - x[3]) / (4 * h)
-    y_l = (y[0] + y[1] - y[2] - y[3]) / (4 * h)
-    x_p = (x[0] - x[1] - x[2] + x[3]) / (4 * h)
-    y_p = (y[0] - y[1] - y[2] + y[3]) / (4 * h)
+    d1 = _derivatives(forward, lon, lat, a, h)
+    d2 = _derivatives(forward, lon, lat, a, 2 * h)
+    x_l, y_l, x_p, y_p = ((4 * u - v) / 3 for u, v in zip(d1, d2))
     phi = np.radians(lat)
     t = 1.0 - es * np.sin(phi) ** 2
     meridional = np.hypot(x_p, y_p) * t * np.sqrt(t) / (1.0 - es)   # / (M / a)
