@@ -23,8 +23,9 @@ STAMP="$VENV/.profileshift-installed"
 PYTHON="${PYTHON:-python3}"
 SYSTEM_PYTHON=/usr/bin/python3
 # Debian packages the plugin suite needs: QGIS's Python bindings, qgis_process
-# (in the "qgis" package), and pytest/numpy for Debian's python3.
-QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy)
+# (in the "qgis" package), and pytest/numpy for Debian's python3 (pyproj: the
+# plugin suite checks QGIS's grid factors against it).
+QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy python3-pyproj)
 
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 export PIP_NO_INPUT=1

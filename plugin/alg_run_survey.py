@@ -1,25 +1,20 @@
 """Run a survey file (profileshift:runsurvey): survey.toml in, the CLI's layers out."""
 
-from qgis.core import (
-    QgsCoordinateReferenceSystem,
-    QgsProcessingException,
-    QgsProcessingParameterEnum,
-    QgsProcessingParameterFile,
-)
+from qgis.core import QgsProcessingException, QgsProcessingParameterFile
 
-from ..core.input import survey as core_survey
+from ..core.input.crs import crs_where
 from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
-from .tools.crs import check_projected_metres
+from .tools.crs import check_projected_metres, crs_from_definition
 from .tools.feedback import bulk_work, Canceled
-from .tools.result_layers import HELP_OUTPUTS, add_output_parameters, reduce_and_write
-
-METHOD_CHOICES = ("as in the survey file", "rigorous", "paper")
+from .tools.reduction import HELP_METHODS, add_method_parameters, method_and_alpha, \
+    reduce_and_write
+from .tools.result_layers import HELP_OUTPUTS, add_output_parameters
+from .tools.survey_file import read_two_epoch_survey
 
 
 class RunSurveyAlgorithm(ProfileShiftAlgorithm):
     SURVEY = "SURVEY"
-    METHOD = "METHOD"
 
     def name(self):
         return "runsurvey"
@@ -32,34 +27,38 @@ class RunSurveyAlgorithm(ProfileShiftAlgorithm):
 <p>Reads a survey in the format profileshift/1 (a <code>survey.toml</code> naming its CSV
 tables: benchmarks, geodetic, taping, parallaxes; paths relative to the TOML file) and
 reduces it exactly as <code>profileshift run</code> does, with the grid scale of the
-survey CRS at each alignment computed by QGIS. Bad input stops with the CLI's one-line
-message (file, row or line, column or key).</p>
-<p>Method: the survey's [options] method, or rigorous / paper to override it.
+survey CRS at each alignment computed by QGIS. The survey's <code>crs</code> may be any
+definition the CLI reads (EPSG code, PROJ string, WKT, a local engineering grid) or a
+QGIS user CRS (<code>USER:n</code> or its name). Bad input stops with the CLI's one-line
+message (file, row or line, column or key). A many-series survey (format profileshift/2)
+is run by "Run a many-series survey file" (profileshift:runepochs).</p>
+<p>Method: the survey's [options] method, or rigorous / paper / adjusted to override it.
 Signs and units: across positive to the right looking from station S toward target O,
 along toward O, up; shifts current minus reference epoch in mm; azimuths grid,
 clockwise from grid north, degrees.</p>
-""" + HELP_OUTPUTS)
+""" + HELP_METHODS + HELP_OUTPUTS)
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS's name)
         self.addParameter(QgsProcessingParameterFile(
             self.SURVEY, self.tr("Survey file (survey.toml)"), QgsProcessingParameterFile.File,
             "toml"))
-        self.addParameter(QgsProcessingParameterEnum(
-            self.METHOD, self.tr("Method"), list(METHOD_CHOICES), False, 0))
+        add_method_parameters(self, first="as in the survey file")
         add_output_parameters(self)
 
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         path = self.parameterAsFile(parameters, self.SURVEY, context)
-        choice = self.parameterAsEnum(parameters, self.METHOD, context)
         try:
             feedback.setProgress(0)
-            survey = core_survey.read_survey(path)
+            method, alpha = method_and_alpha(self, parameters, context, first=True)
+            survey = read_two_epoch_survey(path)
             feedback.setProgress(20)
-            crs = QgsCoordinateReferenceSystem(survey.crs)
-            check_projected_metres(crs)
-            method = None if choice == 0 else METHOD_CHOICES[choice]
-            return reduce_and_write(self, parameters, context, feedback, survey, crs, method)
+            crs = crs_from_definition(survey.crs)
+            bm = survey.benchmarks
+            check_projected_metres(crs, label=survey.crs, where=crs_where(survey),
+                                   site=(bm.E, bm.N), context=context)
+            return reduce_and_write(self, parameters, context, feedback, survey, crs, method,
+                                    alpha)
         except SurveyError as e:
             raise QgsProcessingException(str(e))
         except Canceled:

@@ -7,7 +7,12 @@
 * :mod:`.crs`: the CLI's CRS rules and the grid factors, asked of QGIS;
 * :mod:`.features`: core columns to fields, attributes and WKB geometries;
 * :mod:`.sinks`: output sinks, bulk GeoPackage filling, discard on cancel;
-* :mod:`.result_layers`: the five result layers of a reduction as sinks;
+* :mod:`.survey_layers`: a survey's tables and keys from input layers;
+* :mod:`.survey_file`: which algorithm runs which survey format version;
+* :mod:`.reduction`: method and significance parameters, the reduction and its
+  result layers;
+* :mod:`.result_layers`: the five result layers of a reduction (and the
+  adjustment's w-tests table) as sinks;
 * :mod:`.styles`: the core's QML styles applied when QGIS loads a layer;
 * :mod:`.feedback`: progress, cancellation, messages.
 

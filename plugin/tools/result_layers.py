@@ -1,8 +1,9 @@
 """The five result layers (benchmarks, vectors, ellipses, alignments,
-profiles) as Processing feature sinks: shared by "Benchmark shifts" and "Run a
-survey file".  Attributes and coordinates come from ``core.gpkg.layer_tables``
-(numpy only), the one place that defines those layers; styles from
-``core.styles``."""
+profiles) and the adjusted method's w-tests table as Processing feature sinks:
+shared by "Benchmark shifts" and "Run a survey file".  Attributes and
+coordinates come from ``core.outputs.gpkg.layer_tables`` and
+``core.outputs.layers.w_test_table`` (numpy only), the one place that defines
+those layers; styles from ``core.outputs.styles``."""
 
 import numpy as np
 from qgis.core import (
@@ -15,18 +16,18 @@ from qgis.core import (
 )
 from qgis.PyQt.QtXml import QDomDocument
 
-from .crs import survey_grid_scale
-from .features import fields_for
-from .feedback import Canceled, progress_callback
+from .features import attribute_rows, fields_for, write_features
+from .feedback import Canceled
 from .sinks import write_layer
 from .styles import StylePostProcessor
-from ...core.method.dispatch import reduce_survey
 from ...core.outputs import gpkg as core_layers
+from ...core.outputs import layers as core_geometry
 from ...core.outputs import styles as core_styles
 
 EXAGGERATION = "EXAGGERATION"
 CONFIDENCE = "CONFIDENCE"
 EXAGGERATION_USED = "EXAGGERATION_USED"
+W_TESTS = "W_TESTS"
 
 # key, layer name, geometry kind, wkb type, description
 OUTPUTS = (
@@ -53,7 +54,12 @@ All shifts are current minus reference epoch, in millimetres.</li>
 <li><b>Error ellipses</b> of (dE, dN) at the vector tips, same exaggeration; semi-axes
 in mm (1-sigma, or at the confidence given).</li>
 <li><b>Alignments</b> S&rarr;O and <b>common lines</b> with ground/grid lengths and
-grid (and true) azimuths.</li>
+grid (and true) azimuths; with the adjusted method the alignments also carry the
+variance factor and its chi-square test, the largest w-test and the data snooping's
+verdict.</li>
+<li><b>Adjustment w-tests</b> (optional table, adjusted method only): alignment, id and
+role of each base point (station, target, control), component (across, along, up),
+Baarda's w, its redundancy number, the critical value and whether it is rejected.</li>
 </ul>
 <p>Exaggeration 0 chooses one so that the largest vector is about 7 % of the site.</p>
 """
@@ -71,6 +77,9 @@ def add_output_parameters(alg):
              "polygon": QgsProcessing.TypeVectorPolygon}[kind]
         alg.addParameter(QgsProcessingParameterFeatureSink(
             key, alg.tr(label), t, None, key != "OUTPUT", key in ("OUTPUT", "VECTORS", "ELLIPSES")))
+    alg.addParameter(QgsProcessingParameterFeatureSink(
+        W_TESTS, alg.tr("Adjustment w-tests (adjusted method)"), QgsProcessing.TypeVector,
+        None, True, False))
     alg.addOutput(QgsProcessingOutputNumber(EXAGGERATION_USED, alg.tr("Exaggeration used")))
 
 
@@ -86,6 +95,26 @@ class FittedStyle(StylePostProcessor):
         if doc.setContent(self.text)[0]:
             layer.importNamedStyle(doc)
             layer.triggerRepaint()
+
+
+def write_tables(sinks, data, context, feedback, lo, hi):
+    """Write each layer of ``data`` {key: (fields, columns, order, coords, kind,
+    name)} into its sink, progress in [lo, hi]; styles fitted to the data."""
+    total = sum(len(d[3]) for d in data.values()) or 1
+    done = 0
+    for key, (fields, cols, order, coords, kind, name) in data.items():
+        if key not in sinks:
+            continue
+        n = len(coords)
+        a = lo + (hi - lo) * done / total
+        b = lo + (hi - lo) * (done + n) / total
+        write_layer(sinks, key, fields, cols, order, coords, kind, feedback, a, b)
+        done += n
+        dest = sinks.dest[key]
+        if context.willLoadLayerOnCompletion(dest):
+            values = cols.get("d_horizontal_mm") if name == "vectors" else None
+            details = context.layerToLoadOnCompletionDetails(dest)
+            details.setPostProcessor(FittedStyle.create(core_styles.qml(name, values)))
 
 
 def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.0, hi=100.0):
@@ -114,24 +143,17 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
         specs.append((key, fields, wkb, crs, None))
     if feedback.isCanceled():
         raise Canceled()
+    w_table = _w_test_data(parameters, results)
+    if w_table is not None:
+        specs.append((W_TESTS, w_table[0], QgsWkbTypes.NoGeometry, crs, None))
     sinks = alg.open_sinks(parameters, context, specs)
 
     def write():
-        total = sum(len(d[3]) for d in data.values()) or 1
-        done = 0
-        for key, (fields, cols, order, coords, kind, name) in data.items():
-            if key not in sinks:
-                continue
-            n = len(coords)
-            a = lo + (hi - lo) * done / total
-            b = lo + (hi - lo) * (done + n) / total
-            write_layer(sinks, key, fields, cols, order, coords, kind, feedback, a, b)
-            done += n
-            dest = sinks.dest[key]
-            if context.willLoadLayerOnCompletion(dest):
-                values = cols.get("d_horizontal_mm") if name == "vectors" else None
-                details = context.layerToLoadOnCompletionDetails(dest)
-                details.setPostProcessor(FittedStyle.create(core_styles.qml(name, values)))
+        write_tables(sinks, data, context, feedback, lo, hi)
+        if w_table is not None and W_TESTS in sinks:
+            fields, cols = w_table
+            write_features(sinks.get(W_TESTS), fields, attribute_rows(cols, list(cols)), None,
+                           feedback, hi, hi)
         if feedback.isCanceled():
             raise Canceled()
 
@@ -140,21 +162,13 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
     return out
 
 
-def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=None):
-    """Grid scale from QGIS, the core's reduction, the result layers."""
-    k, add_lineage = survey_grid_scale(survey, crs, context)
-    ks = np.atleast_1d(np.asarray(k, float))
-    feedback.pushInfo("grid scale factor per alignment: %s" % (
-        ", ".join("%.9f" % v for v in ks) if ks.size <= 10 else
-        "%.9f to %.9f (%d alignments)" % (ks.min(), ks.max(), ks.size)))
-    if feedback.isCanceled():
-        raise Canceled()
-    results = reduce_survey(survey, method=method, grid_scale=k,
-                            progress=progress_callback(feedback, 20, 50))
-    add_lineage(results)
-    for w in results.meta.get("warnings", []):
-        feedback.pushWarning("warning: " + w) if hasattr(feedback, "pushWarning") \
-            else feedback.reportError("warning: " + w)
-    feedback.pushInfo("%s: %d benchmarks, method %s, epochs %s -> %s" % (
-        survey.name, len(results), results.meta["method"], survey.epochs[0], survey.epochs[1]))
-    return write_result_layers(alg, parameters, context, feedback, results, crs, 50, 100)
+def _w_test_data(parameters, results):
+    """(fields, columns) of the w-tests table, or None (not asked for, or not the
+    adjusted method)."""
+    if parameters.get(W_TESTS) is None or results.meta.get("method") != "adjusted":
+        return None
+    table = core_geometry.w_test_table(results.meta)
+    cols = {k: np.asarray(v, dtype=(float if k in ("w", "redundancy_number", "w_critical")
+                                    else bool if k == "rejected" else object))
+            for k, v in table.items()}
+    return fields_for(cols), cols

@@ -1,0 +1,100 @@
+"""A survey from QGIS layers: the tables of the format profileshift/1 read from
+feature sources, the ``[[alignment]]`` and ``[[profile]]`` keys from attribute
+tables, then the core's ``build_survey`` (all validation stays there)."""
+
+import re
+
+from .reading import bulk_layer, source_name, table_from_source
+from ...core.input.tables import RawTable
+
+__all__ = ["ALIGNMENT_KEYS", "split_ids", "source_table", "benchmark_table", "alignment_dicts",
+           "profile_dicts"]
+
+ALIGNMENT_KEYS = ("id", "profile", "station", "target", "controls", "instrument_height_m",
+                  "instrument_height_change_mm", "focal_length_change_mm")
+
+
+def split_ids(value):
+    """'R2, R3' or 'R2 R3' -> ['R2', 'R3'] (the alignments table's controls)."""
+    if value is None:
+        return []
+    return [s for s in re.split(r"[,;\s]+", str(value).strip()) if s]
+
+
+def source_table(alg, parameters, key, context, fallback, feedback):
+    """(RawTable, name) of a table input (read column-wise when it is an OGR file)."""
+    src = alg.parameterAsSource(parameters, key, context)
+    if src is None:
+        from qgis.core import QgsProcessingException
+        raise QgsProcessingException(alg.invalidSourceError(parameters, key))
+    name = source_name(src, fallback)
+    return table_from_source(src, name, feedback,
+                             layer=bulk_layer(alg, parameters, key, context)), name
+
+
+def benchmark_table(alg, parameters, key, context, src, name, feedback):
+    """The benchmarks table; E_m/N_m from the point geometry where the fields are
+    missing (the layer's CRS is the survey CRS)."""
+    present = {f.name().strip() for f in src.fields()}
+    if {"E_m", "N_m"} <= present:
+        return table_from_source(src, name, feedback,
+                                 layer=bulk_layer(alg, parameters, key, context))
+    bt, E, N = table_from_source(src, name, feedback, with_xy=True)
+    missing = [h for h in ("E_m", "N_m") if not bt.has(h)]
+    if not missing:
+        return bt
+    xy = {"E_m": E, "N_m": N}
+    return RawTable.from_rows(bt.name, bt.header + missing,
+                              [r + [float(xy[h][i]) for h in missing]
+                               for i, r in enumerate(bt.rows)], bt.row_numbers)
+
+
+def _alignment_value(table, i, key):
+    """One cell of the alignments table as the TOML value (None: not given)."""
+    v = table.raw(key)[i]
+    if v is None or (isinstance(v, str) and not v.strip()):
+        return None
+    if key == "controls":
+        return split_ids(v)
+    if key.endswith(("_m", "_mm")):
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            raise table.error(f"expected a number, got {str(v)!r}", i, key) from None
+    return str(v).strip()
+
+
+def alignment_dicts(table):
+    """The ``[[alignment]]`` list of the alignments table (one row each)."""
+    out = []
+    for i in range(len(table)):
+        d = {}
+        for k in ALIGNMENT_KEYS:
+            if table.has(k):
+                v = _alignment_value(table, i, k)
+                if v is not None:
+                    d[k] = v
+        out.append(d)
+    return out
+
+
+def profile_dicts(table, benchmarks):
+    """The ``[[profile]]`` list: from the profiles table (id, common_line), or
+    each profile of the benchmarks in order of appearance."""
+    if table is None:
+        seen = []
+        if benchmarks.has("profile"):
+            for p in benchmarks.strings("profile", required=False):
+                if p and p not in seen:
+                    seen.append(p)
+        return [{"id": p} for p in seen]
+    table.require("id")
+    out = []
+    for i, pid in enumerate(table.strings("id")):
+        d = {"id": pid}
+        if table.has("common_line"):
+            cl = split_ids(table.raw("common_line")[i])
+            if cl:
+                d["common_line"] = cl
+        out.append(d)
+    return out
