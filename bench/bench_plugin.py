@@ -1,10 +1,16 @@
 #!/usr/bin/env python3
-"""Bench: 10^5 benchmarks through profileshift:benchmarkshifts to a GeoPackage
-versus native:geometrybyexpression making the same number of line features
-from the same benchmarks layer to a GeoPackage, measured in one run.
+"""Bench: 10^5 benchmarks through profileshift:benchmarkshifts versus
+native:geometrybyexpression making the same number of line features from the
+same benchmarks layer, to GeoPackage files and to temporary (memory) layers,
+both measured in one run.
 
 Run with Debian's python3 (QGIS 3.22):
-    QT_QPA_PLATFORM=offscreen /usr/bin/python3 bench/bench_plugin.py [--alignments 1000]
+    QT_QPA_PLATFORM=offscreen /usr/bin/python3 bench/bench_plugin.py [--outputs both]
+
+``--outputs file`` times GeoPackage file destinations only, ``temporary``
+the Processing dialog's default destination (TEMPORARY_OUTPUT: memory
+layers) only, ``both`` (the default) alternates the two kinds in each round
+and prints both ratios.
 
 The synthetic survey: A alignments side by side (default 100) in random directions, each
 a station, a target 150 m away and 998 photographed benchmarks between them (100 000
@@ -19,6 +25,7 @@ imports, caches and GDAL's driver set-up; that ratio is printed too), then
 """
 
 import argparse
+import gc
 import os
 import shutil
 import sys
@@ -137,6 +144,8 @@ def main(argv=None):
     ap.add_argument("--alignments", type=int, default=100)
     ap.add_argument("--per", type=int, default=998, help="photographed benchmarks per alignment")
     ap.add_argument("--rounds", type=int, default=5, help="timed rounds after the first calls")
+    ap.add_argument("--outputs", choices=("both", "file", "temporary"), default="both",
+                    help="destinations timed: GeoPackage files, temporary layers or both")
     ap.add_argument("--all-layers", action="store_true",
                     help="also write ellipses, alignments and profiles")
     args = ap.parse_args(argv)
@@ -182,13 +191,15 @@ def main(argv=None):
             "OUTPUT": "lines.gpkg"}
         runs = [0]
 
-        def timed(alg, p):
-            """Seconds of one processing.run, to fresh GeoPackages."""
+        def timed(alg, p, temporary=False):
+            """Seconds of one processing.run, to fresh GeoPackages (or to
+            temporary layers, dropped after the run, not timed)."""
             runs[0] += 1
             p = dict(p)
             for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
                 if p.get(key):
-                    p[key] = str(tmp / ("run%d_%s.gpkg" % (runs[0], key.lower())))
+                    p[key] = "TEMPORARY_OUTPUT" if temporary else \
+                        str(tmp / ("run%d_%s.gpkg" % (runs[0], key.lower())))
             t0 = time.perf_counter()
             out = processing.run(alg, p)
             dt = time.perf_counter() - t0
@@ -196,6 +207,9 @@ def main(argv=None):
                 for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
                     if p.get(key) and os.path.exists(p[key]):   # dirty pages behind
                         os.unlink(p[key])
+                if temporary:
+                    out = None
+                    gc.collect()
             return dt, out
 
         # The first call of each in this QGIS session (imports, caches, GDAL's
@@ -210,19 +224,32 @@ def main(argv=None):
             else "", n_native))
         print("first call in the session: shifts %.2f s, native %.2f s, ratio %.2f" % (
             cold_ours, cold_native, cold_ours / cold_native))
-        all_r, one_r = [], []
+        if args.outputs != "file":   # the first temporary-layer calls, untimed
+            timed("profileshift:benchmarkshifts", params, True)
+            timed("native:geometrybyexpression", native_params, True)
+        kinds = {"file": [False], "temporary": [True], "both": [False, True]}[args.outputs]
+        ratios = {k: ([], []) for k in kinds}
         for r in range(args.rounds):
-            t_all = timed("profileshift:benchmarkshifts", params)[0]
-            t_nat = timed("native:geometrybyexpression", native_params)[0]
-            t_one = timed("profileshift:benchmarkshifts", dict(params, VECTORS=None))[0]
-            all_r.append(t_all / t_nat)
-            one_r.append(t_one / t_nat)
-            print("round %d: shifts %.2f s (benchmarks layer only %.2f s), native %.2f s; "
-                  "ratios %.2f and %.2f" % (r + 1, t_all, t_one, t_nat, all_r[-1], one_r[-1]))
-        print("ratio %.2f (median of %d rounds; goal <= 1.5), all outputs"
-              % (float(np.median(all_r)), len(all_r)))
-        print("ratio %.2f, the same number of features as native (benchmarks layer only)"
-              % float(np.median(one_r)))
+            for temporary in kinds:
+                t_all = timed("profileshift:benchmarkshifts", params, temporary)[0]
+                t_nat = timed("native:geometrybyexpression", native_params, temporary)[0]
+                t_one = timed("profileshift:benchmarkshifts", dict(params, VECTORS=None),
+                              temporary)[0]
+                ratios[temporary][0].append(t_all / t_nat)
+                ratios[temporary][1].append(t_one / t_nat)
+                print("round %d, %s: shifts %.2f s (benchmarks layer only %.2f s), native "
+                      "%.2f s; ratios %.2f and %.2f" % (
+                          r + 1, "temporary layers" if temporary else "GeoPackage files",
+                          t_all, t_one, t_nat, t_all / t_nat, t_one / t_nat))
+        for temporary in kinds:
+            all_r, one_r = ratios[temporary]
+            what = "temporary layers" if temporary else "GeoPackage files"
+            print("%s: ratio %.2f (median of %d rounds, spread %.2f-%.2f; goal <= %s), "
+                  "benchmarks and vectors layers" % (
+                      what, float(np.median(all_r)), len(all_r), min(all_r), max(all_r),
+                      "2" if temporary else "1.5"))
+            print("%s: ratio %.2f, the same number of features as native (benchmarks layer "
+                  "only)" % (what, float(np.median(one_r))))
     finally:
         # the layers go before QGIS does (else a crash at exit)
         data = params = native_params = out = nat = None

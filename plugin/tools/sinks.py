@@ -1,9 +1,15 @@
 """Output sinks of one run: created, written in bulk where the destination allows,
 and discarded (files removed) when the user cancels.
 
-A GeoPackage file destination is filled by ``core.outputs.gpkg_fill`` once QGIS
-has created the table (same table, CRS, fields and spatial index as its own sink
-writes); any other destination (memory layer, shapefile, ...) gets features.
+* A GeoPackage file destination is filled by ``core.outputs.gpkg_fill`` once
+  QGIS has created the table (same table, CRS, fields and spatial index as its
+  own sink writes).
+* A temporary output (the dialog's default: a memory layer) is filled the same
+  way in a GeoPackage in QGIS's temporary folder, which QGIS then copies (in
+  C++) into a new memory layer that takes the sink's place; the GeoPackage is
+  removed.  The user gets a memory layer, as from QGIS's own algorithms.
+* Any other destination (shapefile, GeoJSON, ...) gets features through the
+  sink.
 """
 
 import gc
@@ -11,14 +17,20 @@ import os
 import sqlite3
 import weakref
 
-from qgis.core import QgsProcessingException, QgsVectorLayer
+from qgis.core import (
+    QgsFeatureRequest,
+    QgsProcessingException,
+    QgsProcessingUtils,
+    QgsVectorFileWriter,
+    QgsVectorLayer,
+)
 
 from .features import WkbGeometries, column_rows, write_features
 from .feedback import Canceled, progress_callback
 from ...core.outputs import gpkg_fill
 
-__all__ = ["Sinks", "destination_files", "gpkg_destination", "write_layer",
-           "write_through_provider"]
+__all__ = ["Sinks", "destination_files", "gpkg_destination", "memory_destination",
+           "write_layer", "write_through_provider", "write_memory_layer"]
 
 
 def destination_files(value, context):
@@ -98,6 +110,23 @@ class Sinks:
     def results(self):
         return dict(self.dest)
 
+    def replace(self, key, layer):
+        """Put the memory layer ``layer`` in the place of the temporary output
+        ``key``: the context's temporary layers and the layers to load (with
+        their details) take it instead of the sink's layer."""
+        old = self.dest[key]
+        sink = self.sinks.pop(key, None)
+        del sink
+        store = self.context.temporaryLayerStore()
+        store.addMapLayer(layer)
+        details = dict(self.context.layersToLoadOnCompletion())
+        if old in details:
+            details[layer.id()] = details.pop(old)
+            self.context.setLayersToLoadOnCompletion(details)
+        if store.mapLayer(old) is not None:
+            store.removeMapLayer(old)
+        self.dest[key] = layer.id()
+
     def finish(self, write):
         """Run ``write()``; on :class:`Canceled` discard everything written and
         re-raise, else close the sinks and return the outputs dict."""
@@ -143,6 +172,10 @@ def write_layer(sinks, key, fields, columns, names, coords, kind, feedback, lo, 
         return
     target = gpkg_destination(sinks.dest[key])
     if target is None:
+        memory = memory_destination(sinks, key)
+        if memory is not None and write_memory_layer(sinks, key, memory, fields, columns, names,
+                                                     coords, kind, feedback, lo, hi):
+            return
         write_features(sinks.get(key), fields, column_rows(columns, names),
                        WkbGeometries(coords, kind), feedback, lo, hi)
         return
@@ -186,3 +219,68 @@ def write_through_provider(dest, fields, columns, names, coords, kind, feedback,
 
     write_features(layer.dataProvider(), lf, mapped, WkbGeometries(coords, kind), feedback,
                    lo, hi)
+
+
+def memory_destination(sinks, key):
+    """The memory layer of a temporary output, or None (any other destination)."""
+    dest = sinks.dest[key]
+    layer = sinks.context.temporaryLayerStore().mapLayer(dest) if isinstance(dest, str) else None
+    if isinstance(layer, QgsVectorLayer) and layer.providerType() == "memory" \
+            and layer.featureCount() == 0:
+        return layer
+    return None
+
+
+def _remove_files(path):
+    for p in (path, path + "-wal", path + "-shm", path + "-journal"):
+        if os.path.exists(p):
+            try:
+                os.remove(p)
+            except OSError:
+                pass
+
+
+def write_memory_layer(sinks, key, layer, fields, columns, names, coords, kind, feedback, lo,
+                       hi):
+    """Fill the temporary output ``key`` (its memory ``layer``) in bulk: a GeoPackage
+    in QGIS's temporary folder, filled by ``core.outputs.gpkg_fill``, copied by QGIS
+    into a new memory layer (same name, CRS, fields, features) that replaces the
+    sink's.  False when QGIS cannot create that GeoPackage (the caller then writes
+    features); raises :class:`Canceled`."""
+    context = sinks.context
+    path = QgsProcessingUtils.generateTempFilename("profileshift_%s.gpkg" % key.lower())
+    options = QgsVectorFileWriter.SaveVectorOptions()
+    options.driverName = "GPKG"
+    options.layerName = "bulk"
+    options.layerOptions = ["SPATIAL_INDEX=NO"]
+    writer = QgsVectorFileWriter.create(path, fields, layer.wkbType(), layer.crs(),
+                                        context.transformContext(), options)
+    failed = writer.hasError() != QgsVectorFileWriter.NoError
+    del writer
+    if failed:
+        _remove_files(path)
+        return False
+    try:
+        mid = lo + 0.5 * (hi - lo)
+        gpkg_fill.fill_feature_table(path, "bulk", columns, names, coords, kind,
+                                     progress_callback(feedback, lo, mid))
+        source = QgsVectorLayer(path + "|layername=bulk", "bulk", "ogr")
+        request = QgsFeatureRequest().setSubsetOfAttributes(
+            [i for i, f in enumerate(source.fields()) if f.name() in set(names)])
+        copy = source.materialize(request, feedback)
+        del source
+    except (sqlite3.Error, gpkg_fill.GpkgFillError):
+        _remove_files(path)
+        return False
+    finally:
+        gc.collect()
+    _remove_files(path)
+    if feedback is not None and feedback.isCanceled():
+        raise Canceled()
+    if copy is None or copy.featureCount() != len(coords):
+        return False
+    copy.setName(layer.name())
+    sinks.replace(key, copy)
+    if feedback is not None:
+        feedback.setProgress(hi)
+    return True

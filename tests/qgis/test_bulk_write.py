@@ -1,7 +1,8 @@
 """The bulk GeoPackage path of the result layers (core.gpkg_fill): outputs to
-GeoPackage files hold exactly the memory-layer outputs (which go through
-QGIS's feature sink), their spatial index is valid and used by QGIS, later
-edits in QGIS keep it right, and other destinations still work."""
+GeoPackage files and temporary (memory) outputs, filled in bulk, hold exactly
+what QGIS's feature sink writes feature by feature; the spatial index is valid
+and used by QGIS, later edits in QGIS keep it right, and other destinations
+still work."""
 
 import sqlite3
 
@@ -76,6 +77,37 @@ def test_geopackage_outputs_equal_the_feature_sink_outputs(both, key):
     layer = QgsVectorLayer(files[key], key, "ogr")
     assert layer.isValid() and layer.crs().authid() == "EPSG:32635"
     _assert_same_layer(layer, out_mem[key])
+
+
+@pytest.fixture(scope="module")
+def feature_sink_outputs(run_algorithm):
+    """The temporary outputs written feature by feature through QGIS's sink (the
+    bulk route switched off)."""
+    sinks = _tools("sinks")
+    bulk = sinks.memory_destination
+    sinks.memory_destination = lambda s, k: None
+    try:
+        return run_algorithm("benchmarkshifts", shift_parameters(EXAGGERATION=500.0,
+                                                                 GRID_SCALE=1.0))
+    finally:
+        sinks.memory_destination = bulk
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_temporary_outputs_are_memory_layers_equal_to_the_feature_sink(both,
+                                                                       feature_sink_outputs,
+                                                                       key):
+    import glob
+    _, _, out_mem = both
+    layer, ref = out_mem[key], feature_sink_outputs[key]
+    assert layer.providerType() == "memory" and layer.isValid()
+    assert layer.crs() == ref.crs() and layer.wkbType() == ref.wkbType()
+    assert layer.name() == ref.name()
+    assert [(f.name(), f.type()) for f in layer.fields()] == \
+        [(f.name(), f.type()) for f in ref.fields()]
+    _assert_same_layer(layer, ref)
+    # the GeoPackage of the bulk route is gone
+    assert not glob.glob(_tools("sinks").QgsProcessingUtils.tempFolder() + "/*/profileshift_*")
 
 
 def test_geopackage_outputs_equal_the_core(both):
