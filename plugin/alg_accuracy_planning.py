@@ -4,7 +4,6 @@ import numpy as np
 from qgis.core import (
     QgsField,
     QgsFields,
-    QgsGeometry,
     QgsProcessing,
     QgsProcessingException,
     QgsProcessingParameterBoolean,
@@ -18,16 +17,12 @@ from qgis.PyQt.QtCore import QVariant
 
 from ..core.input.errors import SurveyError
 from ..core.method import accuracy_plan
+from ..core.method.accuracy_plan import PLAN_CONTROL_COLUMNS, PLAN_POINT_COLUMNS
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, qgis_factors, transform_to
 from .tools.features import attribute_rows, geometries, write_features
 from .tools.feedback import Canceled, progress_callback
-from .tools.reading import source_name
-
-POINT_FIELDS = ("alignment", "distance_m", "offset_m", "mp_dX_mm", "mp_dZ_mm", "m_along_mm",
-                "mp_dX_control_mm", "mp_dZ_control_mm", "control_distance_m", "relative_dX")
-CONTROL_FIELDS = ("alignment", "control_distance_m", "max_mp_dX_mm", "max_mp_dZ_mm",
-                  "rms_mp_dX_mm", "rms_mp_dZ_mm")
+from .tools.reading import line_ends, source_name
 
 
 def _fields(names):
@@ -131,6 +126,15 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
         except Canceled:
             raise QgsProcessingException(self.tr("Canceled: no output written"))
 
+    def _lines(self, src, crs, context):
+        """[(id, S, O)] of the planned alignments (first and last vertex, Z as heights)."""
+        ends = line_ends(src, "id" if src.fields().indexOf("id") >= 0 else None,
+                         transform_to(src.sourceCrs(), crs, context), with_z=True)
+        if not ends:
+            raise QgsProcessingException(f"{source_name(src, 'planned alignments')}: no line "
+                                         "with two or more vertices")
+        return ends
+
     def _process(self, parameters, context, feedback):
         src = self.parameterAsSource(parameters, self.INPUT, context)
         if src is None:
@@ -139,98 +143,36 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
         if not crs.isValid():
             crs = src.sourceCrs()
         check_projected_metres(crs, "planned alignments")
-        tr = transform_to(src.sourceCrs(), crs, context)
         num = {k: self.parameterAsDouble(parameters, k, context) for k in (
             self.STEP, self.START, self.FOCAL_LENGTH, self.INSTRUMENT_HEIGHT, self.SIGMA_PARALLAX,
             self.M_PLAN, self.M_H, self.M_CONTROL, self.TAPING_RATIO, self.CONTROL_DISTANCE)}
-        n_plates = self.parameterAsInt(parameters, self.N_PLATES, context)
         evaluate = self.parameterAsBool(parameters, self.EVALUATE_CONTROLS, context) and \
             parameters.get(self.CONTROLS) is not None
-        id_index = src.fields().indexOf("id")
-        lines = []
-        for feat in src.getFeatures():
-            g = QgsGeometry(feat.geometry())
-            if g.isEmpty():
-                continue
-            if tr is not None:
-                g.transform(tr)
-            v = list(g.vertices())
-            if len(v) < 2:
-                continue
-            z = QgsWkbTypes.hasZ(g.wkbType())
-            S = (v[0].x(), v[0].y(), v[0].z() if z else 0.0)
-            O = (v[-1].x(), v[-1].y(), v[-1].z() if z else 0.0)
-            aid = str(feat[id_index]) if id_index >= 0 else str(feat.id())
-            lines.append((aid, S, O))
-        if not lines:
-            raise QgsProcessingException(f"{source_name(src, 'planned alignments')}: no line "
-                                         "with two or more vertices")
-        kw = dict(instrument_height_m=num[self.INSTRUMENT_HEIGHT],
-                  sigma_parallax_mm=num[self.SIGMA_PARALLAX], n_plates=n_plates,
-                  m_plan_mm=num[self.M_PLAN], m_H_mm=num[self.M_H],
-                  m_control_mm=num[self.M_CONTROL] or None,
-                  taping_ratio=num[self.TAPING_RATIO])
-        pts = {n: [] for n in POINT_FIELDS}
-        pxy, ctl = [], {n: [] for n in CONTROL_FIELDS}
-        cxy = []
-        for j, (aid, S, O) in enumerate(lines):
-            lo, hi = 100.0 * j / len(lines), 100.0 * (j + 1) / len(lines)
-            if feedback.isCanceled():
-                raise Canceled()
-            E, N, H, d = accuracy_plan.points_along(S, O, num[self.STEP],
-                                                    num[self.START] or None)
-            if not len(E):
-                feedback.pushInfo(f"{aid}: no candidate benchmark between S and O")
-                continue
-            mid = ((S[0] + O[0]) / 2, (S[1] + O[1]) / 2, (S[2] + O[2]) / 2)
-            k = qgis_factors(crs, [mid[0]], [mid[1]], [mid[2]], context)["combined"][0]
-            p = accuracy_plan.plan(num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k, **kw)
-            c_at = num[self.CONTROL_DISTANCE]
-            if c_at > 0:
-                c = int(np.argmin(np.abs(p["distance_m"] - c_at)))
-                pc = accuracy_plan.plan(num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k,
-                                        control=c, **kw)
-                cd = float(p["distance_m"][c])
-            else:
-                pc = {"mp_dX_mm": np.full(len(E), np.nan), "mp_dZ_mm": np.full(len(E), np.nan)}
-                cd = np.nan
-            n = len(E)
-            pts["alignment"] += [aid] * n
-            pts["distance_m"] += list(p["distance_m"])
-            pts["offset_m"] += list(p["offset_m"])
-            pts["mp_dX_mm"] += list(p["mp_dX_mm"])
-            pts["mp_dZ_mm"] += list(p["mp_dZ_mm"])
-            pts["m_along_mm"] += list(p["m_along_mm"])
-            pts["mp_dX_control_mm"] += list(pc["mp_dX_mm"])
-            pts["mp_dZ_control_mm"] += list(pc["mp_dZ_mm"])
-            pts["control_distance_m"] += [cd] * n
-            with np.errstate(divide="ignore", invalid="ignore"):
-                pts["relative_dX"] += list(p["distance_m"] * 1000.0 / p["mp_dX_mm"])
-            pxy += list(zip(E, N))
-            feedback.setProgress(lo + 0.2 * (hi - lo))
-            if evaluate:
-                cc = accuracy_plan.plan_controls(
-                    num[self.FOCAL_LENGTH], S, O, E, N, H, grid_scale=k,
-                    progress=progress_callback(feedback, lo + 0.2 * (hi - lo), hi), **kw)
-                ctl["alignment"] += [aid] * n
-                ctl["control_distance_m"] += list(p["distance_m"])
-                for name in CONTROL_FIELDS[2:]:
-                    ctl[name] += list(cc[name])
-                cxy += list(zip(E, N))
-        specs = [(self.OUTPUT, _fields(POINT_FIELDS), QgsWkbTypes.Point, crs, None)]
+        lines = self._lines(src, crs, context)
+        mids = np.array([[(S[i] + O[i]) / 2 for i in range(3)] for _, S, O in lines])
+        k = qgis_factors(crs, mids[:, 0], mids[:, 1], mids[:, 2], context)["combined"]
+        pts, ctl, empty = accuracy_plan.plan_alignments(
+            lines, num[self.STEP], num[self.FOCAL_LENGTH], k, start_m=num[self.START] or None,
+            control_distance_m=num[self.CONTROL_DISTANCE], evaluate_controls=evaluate,
+            progress=progress_callback(feedback, 0, 100),
+            instrument_height_m=num[self.INSTRUMENT_HEIGHT],
+            sigma_parallax_mm=num[self.SIGMA_PARALLAX],
+            n_plates=self.parameterAsInt(parameters, self.N_PLATES, context),
+            m_plan_mm=num[self.M_PLAN], m_H_mm=num[self.M_H],
+            m_control_mm=num[self.M_CONTROL] or None, taping_ratio=num[self.TAPING_RATIO])
+        for aid in empty:
+            feedback.pushInfo(f"{aid}: no candidate benchmark between S and O")
+        outputs = [(self.OUTPUT, pts, PLAN_POINT_COLUMNS)]
         if evaluate:
-            specs.append((self.CONTROLS, _fields(CONTROL_FIELDS), QgsWkbTypes.Point, crs, None))
-        sinks = self.open_sinks(parameters, context, specs)
+            outputs.append((self.CONTROLS, ctl, PLAN_CONTROL_COLUMNS))
+        sinks = self.open_sinks(parameters, context, [
+            (key, _fields(names), QgsWkbTypes.Point, crs, None) for key, _, names in outputs])
 
         def write():
-            for key, cols, xy, names in ((self.OUTPUT, pts, pxy, POINT_FIELDS),
-                                         (self.CONTROLS, ctl, cxy, CONTROL_FIELDS)):
-                if key not in sinks:
-                    continue
-                arrays = {n: np.asarray(cols[n], dtype=object if n == "alignment" else float)
-                          for n in names}
-                write_features(sinks.get(key), _fields(names), attribute_rows(arrays, names),
-                               geometries(np.asarray(xy, float).reshape(-1, 2), "point"),
-                               None, 100, 100)
+            for key, cols, names in outputs:
+                if key in sinks:
+                    write_features(sinks.get(key), _fields(names), attribute_rows(cols, names),
+                                   geometries(np.column_stack([cols["E_m"], cols["N_m"]]),
+                                              "point"), None, 100, 100)
 
         return sinks.finish(write)

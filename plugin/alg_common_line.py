@@ -2,8 +2,6 @@
 
 import numpy as np
 from qgis.core import (
-    QgsField,
-    QgsFields,
     QgsGeometry,
     QgsProcessing,
     QgsProcessingException,
@@ -12,24 +10,18 @@ from qgis.core import (
     QgsProcessingParameterField,
     QgsProcessingParameterString,
 )
-from qgis.PyQt.QtCore import QVariant
 
 from ..core.input.errors import SurveyError
-from ..core.input.tables import RawTable
 from ..core.method import frames
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, transform_to
-from .tools.features import column_values, write_features
-from .tools.feedback import bulk_work, Canceled, CHUNK
-from .tools.reading import check_fields, clean_column, source_name
+from .tools.features import extended_rows, write_features
+from .tools.feedback import bulk_work, Canceled
+from .tools.reading import check_fields, features_table, line_ends, source_name
 
 
-def line_ends(geometry):
-    """First and last vertex (x, y) of a (multi)line geometry."""
-    verts = [v for v in geometry.vertices()]
-    if len(verts) < 2:
-        return None
-    return (verts[0].x(), verts[0].y()), (verts[-1].x(), verts[-1].y())
+def _azimuth(first, last):
+    return float(frames.grid_azimuth(last[0] - first[0], last[1] - first[1]))
 
 
 class CommonLineAlgorithm(ProfileShiftAlgorithm):
@@ -109,25 +101,11 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, self.tr("Shifts on the common line")))
 
-    def _line_azimuths(self, src, id_field, crs, context, feedback):
-        tr = transform_to(src.sourceCrs(), crs, context)
-        out = {}
-        for feat in src.getFeatures():
-            if feedback.isCanceled():
-                raise Canceled()
-            g = QgsGeometry(feat.geometry())
-            if g.isEmpty():
-                continue
-            if tr is not None:
-                g.transform(tr)
-            ends = line_ends(g)
-            if ends is None:
-                continue
-            key = str(feat[id_field]) if id_field else None
-            out[key] = float(frames.grid_azimuth(ends[1][0] - ends[0][0], ends[1][1] - ends[0][1]))
-            if key is None:
-                break
-        return out
+    def _line_azimuths(self, src, id_field, crs, context, feedback, first_only=False):
+        """{alignment id (None with ``first_only``): grid azimuth} of a line layer."""
+        ends = line_ends(src, id_field, transform_to(src.sourceCrs(), crs, context),
+                         first_only=first_only, feedback=feedback)
+        return {(None if first_only else aid): _azimuth(a, b) for aid, a, b in ends}
 
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
@@ -138,6 +116,64 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
         except Canceled:
             raise QgsProcessingException(self.tr("Canceled: no output written"))
 
+    def _alignment_azimuths(self, parameters, context, feedback, table, crs, f_az, al):
+        """Grid azimuth of each row's alignment: a field, or the alignments layer."""
+        if f_az:
+            return table.floats(f_az, allow_empty=True)
+        lines = self.parameterAsSource(parameters, self.ALIGNMENT_LINES, context)
+        id_field = self.parameterAsString(parameters, self.ALIGNMENT_ID, context) or "id"
+        check_fields(lines, [id_field], source_name(lines, "alignments"))
+        azs = self._line_azimuths(lines, id_field, crs, context, feedback)
+        return np.array([azs.get(a, np.nan) for a in al], dtype=float)
+
+    def _common_azimuth(self, parameters, context, feedback, src, feats, table, crs):
+        """Grid azimuth of the common line: a line layer, or two benchmarks' points."""
+        common = self.parameterAsSource(parameters, self.COMMON_LINE, context)
+        if common is not None:
+            az = self._line_azimuths(common, None, crs, context, feedback, True).get(None)
+            if az is None:
+                raise QgsProcessingException(
+                    "the common line layer has no line with two or more vertices")
+            return az
+        name = source_name(src, "shifts")
+        f_id = self.parameterAsString(parameters, self.FIELD_ID, context) or "id"
+        check_fields(src, [f_id], name)
+        ids = table.strings(f_id, required=False)
+        tr = transform_to(src.sourceCrs(), crs, context)
+        pts = []
+        for key in (self.COMMON_FROM, self.COMMON_TO):
+            want = self.parameterAsString(parameters, key, context).strip()
+            hit = np.flatnonzero(ids == want)
+            if not hit.size:
+                raise QgsProcessingException(str(SurveyError(
+                    f"common line benchmark '{want}' is not in {name}", name, None, f_id)))
+            g = QgsGeometry(feats[hit[0]].geometry())
+            if tr is not None:
+                g.transform(tr)
+            p = g.asPoint() if not g.isEmpty() else None
+            if p is None:
+                raise QgsProcessingException(f"benchmark '{want}' in {name} has no point")
+            pts.append((p.x(), p.y()))
+        return _azimuth(*pts)
+
+    def _crs(self, parameters, context, src):
+        """The shifts layer's CRS (or the line layers' when it has none), checked."""
+        lines = self.parameterAsSource(parameters, self.ALIGNMENT_LINES, context)
+        common = self.parameterAsSource(parameters, self.COMMON_LINE, context)
+        if lines is None and not self.parameterAsString(parameters, self.FIELD_AZIMUTH, context):
+            raise QgsProcessingException(
+                "give the alignments' direction: an alignments line layer or an azimuth field")
+        if common is None and not (
+                self.parameterAsString(parameters, self.COMMON_FROM, context).strip() and
+                self.parameterAsString(parameters, self.COMMON_TO, context).strip()):
+            raise QgsProcessingException(
+                "give the common line: a line layer or two benchmark ids (from, to)")
+        crs = src.sourceCrs()
+        if not crs.isValid():
+            crs = (common or lines).sourceCrs() if (common or lines) else crs
+        check_projected_metres(crs, "the shifts layer")
+        return crs
+
     def _process(self, parameters, context, feedback):
         src = self.parameterAsSource(parameters, self.INPUT, context)
         if src is None:
@@ -147,92 +183,24 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
         f_dx = self.parameterAsString(parameters, self.FIELD_DX, context) or "dX_mm"
         f_dy = self.parameterAsString(parameters, self.FIELD_DALONG, context) or "d_along_mm"
         f_az = self.parameterAsString(parameters, self.FIELD_AZIMUTH, context)
-        f_id = self.parameterAsString(parameters, self.FIELD_ID, context) or "id"
         check_fields(src, [f_al, f_dx, f_dy, f_az], name)
-        lines = self.parameterAsSource(parameters, self.ALIGNMENT_LINES, context)
-        common = self.parameterAsSource(parameters, self.COMMON_LINE, context)
-        c_from = self.parameterAsString(parameters, self.COMMON_FROM, context).strip()
-        c_to = self.parameterAsString(parameters, self.COMMON_TO, context).strip()
-        if lines is None and not f_az:
-            raise QgsProcessingException(
-                "give the alignments' direction: an alignments line layer or an azimuth field")
-        if common is None and not (c_from and c_to):
-            raise QgsProcessingException(
-                "give the common line: a line layer or two benchmark ids (from, to)")
-        crs = src.sourceCrs()
-        if not crs.isValid():
-            crs = (common or lines).sourceCrs() if (common or lines) else crs
-        check_projected_metres(crs, "the shifts layer")
-
-        feats = []
-        for i, feat in enumerate(src.getFeatures()):
-            if i % CHUNK == 0 and feedback.isCanceled():
-                raise Canceled()
-            feats.append(feat)
+        crs = self._crs(parameters, context, src)
+        feats, table, _, _ = features_table(src, name, feedback)
         feedback.setProgress(20)
-        header = [f.name() for f in src.fields()]
-        rows = [feat.attributes() for feat in feats]
-        if rows:
-            cols = [clean_column(list(c)) for c in zip(*rows)]
-            rows = [list(r) for r in zip(*cols)]
-        table = RawTable.from_rows(name, header, rows, [f.id() for f in feats])
         dX = table.floats(f_dx, allow_empty=True)
         dY = table.floats(f_dy, allow_empty=True)
-        al = table.strings(f_al, required=False)
-
-        if f_az:
-            az_a = table.floats(f_az, allow_empty=True)
-        else:
-            id_field = self.parameterAsString(parameters, self.ALIGNMENT_ID, context) or "id"
-            check_fields(lines, [id_field], source_name(lines, "alignments"))
-            azs = self._line_azimuths(lines, id_field, crs, context, feedback)
-            az_a = np.array([azs.get(a, np.nan) for a in al], dtype=float)
-        if common is not None:
-            az_c = self._line_azimuths(common, None, crs, context, feedback).get(None)
-            if az_c is None:
-                raise QgsProcessingException(
-                    "the common line layer has no line with two or more vertices")
-        else:
-            check_fields(src, [f_id], name)
-            ids = table.strings(f_id, required=False)
-            pts = {}
-            for want in (c_from, c_to):
-                hit = np.flatnonzero(ids == want)
-                if not hit.size:
-                    raise QgsProcessingException(str(SurveyError(
-                        f"common line benchmark '{want}' is not in {name}", name, None, f_id)))
-                g = QgsGeometry(feats[hit[0]].geometry())
-                tr = transform_to(src.sourceCrs(), crs, context)
-                if tr is not None:
-                    g.transform(tr)
-                p = g.asPoint() if not g.isEmpty() else None
-                if p is None:
-                    raise QgsProcessingException(f"benchmark '{want}' in {name} has no point")
-                pts[want] = (p.x(), p.y())
-            az_c = float(frames.grid_azimuth(pts[c_to][0] - pts[c_from][0],
-                                             pts[c_to][1] - pts[c_from][1]))
+        az_a = self._alignment_azimuths(parameters, context, feedback, table, crs, f_az,
+                                        table.strings(f_al, required=False))
+        az_c = self._common_azimuth(parameters, context, feedback, src, feats, table, crs)
         feedback.setProgress(40)
         d_across, d_along = frames.alignment2common(dX, dY, az_a, az_c)
         new = {"d_across_common_mm": d_across, "d_along_common_mm": d_along,
                "common_azimuth_deg": np.full(len(feats), az_c)}
-
-        fields = QgsFields(src.fields())
-        keep = [n for n in self.NEW_FIELDS if fields.indexOf(n) < 0]
-        for n in keep:
-            fields.append(QgsField(n, QVariant.Double))
-        replace = {n: fields.indexOf(n) for n in self.NEW_FIELDS if n not in keep}
-        values = {n: column_values(new[n]) for n in self.NEW_FIELDS}
-        out_rows = []
-        for i, feat in enumerate(feats):
-            attrs = list(feat.attributes())
-            for n, j in replace.items():
-                attrs[j] = values[n][i]
-            attrs.extend(values[n][i] for n in keep)
-            out_rows.append(attrs)
+        fields, rows = extended_rows(src.fields(), feats, range(len(feats)), new,
+                                     self.NEW_FIELDS)
+        style = "benchmarks" if fields.indexOf("role") >= 0 else None
         sinks = self.open_sinks(parameters, context, [(self.OUTPUT, fields, src.wkbType(),
-                                                       src.sourceCrs(),
-                                                       "benchmarks" if fields.indexOf("role") >= 0
-                                                       else None)])
-        return sinks.finish(lambda: write_features(sinks.get(self.OUTPUT), fields, out_rows,
+                                                       src.sourceCrs(), style)])
+        return sinks.finish(lambda: write_features(sinks.get(self.OUTPUT), fields, rows,
                                                    [f.geometry() for f in feats], feedback, 40,
                                                    100))

@@ -23,7 +23,8 @@ from .dispatch import reduce_survey
 from ..input.survey import build_survey
 from ..input.tables import RawTable
 
-__all__ = ["plan", "plan_controls", "points_along"]
+__all__ = ["plan", "plan_controls", "points_along", "plan_alignments", "PLAN_POINT_COLUMNS",
+           "PLAN_CONTROL_COLUMNS"]
 
 
 def points_along(station, target, step_m, start_m=None, end_m=None):
@@ -149,3 +150,93 @@ def plan_controls(focal_length_mm, station, target, E, N, H, progress=None, **kw
         if progress is not None:
             progress((c + 1) / n)
     return out
+
+
+#: columns of :func:`plan_alignments`' planned benchmarks and control choice
+PLAN_POINT_COLUMNS = ("alignment", "distance_m", "offset_m", "mp_dX_mm", "mp_dZ_mm",
+                      "m_along_mm", "mp_dX_control_mm", "mp_dZ_control_mm",
+                      "control_distance_m", "relative_dX")
+PLAN_CONTROL_COLUMNS = ("alignment", "control_distance_m", "max_mp_dX_mm", "max_mp_dZ_mm",
+                        "rms_mp_dX_mm", "rms_mp_dZ_mm")
+
+
+def _plan_one(aid, S, O, E, N, H, focal_length_mm, k, control_distance_m, kw):
+    """The planned-benchmark columns of one alignment (lists)."""
+    p = plan(focal_length_mm, S, O, E, N, H, grid_scale=k, **kw)
+    n = len(E)
+    if control_distance_m and control_distance_m > 0:
+        c = int(np.argmin(np.abs(p["distance_m"] - control_distance_m)))
+        pc = plan(focal_length_mm, S, O, E, N, H, grid_scale=k, control=c, **kw)
+        cd = float(p["distance_m"][c])
+    else:
+        pc = {"mp_dX_mm": np.full(n, np.nan), "mp_dZ_mm": np.full(n, np.nan)}
+        cd = np.nan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = p["distance_m"] * 1000.0 / p["mp_dX_mm"]
+    return dict(alignment=[aid] * n, distance_m=p["distance_m"], offset_m=p["offset_m"],
+                mp_dX_mm=p["mp_dX_mm"], mp_dZ_mm=p["mp_dZ_mm"], m_along_mm=p["m_along_mm"],
+                mp_dX_control_mm=pc["mp_dX_mm"], mp_dZ_control_mm=pc["mp_dZ_mm"],
+                control_distance_m=[cd] * n, relative_dX=rel)
+
+
+def plan_alignments(lines, step_m, focal_length_mm, grid_scales, *, start_m=None,
+                    control_distance_m=0.0, evaluate_controls=False, progress=None, **kw):
+    """:func:`plan` (and :func:`plan_controls`) over planned alignments.
+
+    Parameters
+    ----------
+    lines : sequence of (id, station, target)
+        Each alignment's id and its S and O as (E, N, H), metres.
+    step_m, start_m : float
+        Candidate benchmarks every ``step_m`` from S (:func:`points_along`).
+    focal_length_mm : float
+    grid_scales : sequence of float
+        The combined grid factor of each alignment.
+    control_distance_m : float
+        The candidate nearest to this distance from S is the control of the
+        ``mp_*_control_mm`` columns (0: none, NaN columns).
+    evaluate_controls : bool
+        Also return :func:`plan_controls` for every candidate.
+    progress : callable(fraction), optional
+    **kw
+        Passed to :func:`plan` (instrument height, precisions, plates, taping).
+
+    Returns
+    -------
+    points : dict
+        :data:`PLAN_POINT_COLUMNS` and ``E_m``, ``N_m`` (arrays, one row per
+        candidate benchmark of every alignment).
+    controls : dict or None
+        :data:`PLAN_CONTROL_COLUMNS` and ``E_m``, ``N_m``, with ``evaluate_controls``.
+    empty : list of str
+        Ids of the alignments without a candidate between S and O.
+    """
+    tick = progress or (lambda fr: None)
+    pts = {c: [] for c in PLAN_POINT_COLUMNS + ("E_m", "N_m")}
+    ctl = {c: [] for c in PLAN_CONTROL_COLUMNS + ("E_m", "N_m")}
+    empty = []
+    A = max(len(lines), 1)
+    for j, ((aid, S, O), k) in enumerate(zip(lines, grid_scales)):
+        E, N, H, _ = points_along(S, O, step_m, start_m)
+        if not len(E):
+            empty.append(aid)
+            continue
+        for c, v in _plan_one(aid, S, O, E, N, H, focal_length_mm, k, control_distance_m,
+                              kw).items():
+            pts[c].extend(v)
+        pts["E_m"].extend(E)
+        pts["N_m"].extend(N)
+        tick((j + 0.2) / A)
+        if evaluate_controls:
+            cc = plan_controls(focal_length_mm, S, O, E, N, H, grid_scale=k,
+                               progress=lambda f, j=j: tick((j + 0.2 + 0.8 * f) / A), **kw)
+            ctl["alignment"].extend([aid] * len(E))
+            ctl["control_distance_m"].extend(pts["distance_m"][-len(E):])
+            for c in PLAN_CONTROL_COLUMNS[2:]:
+                ctl[c].extend(cc[c])
+            ctl["E_m"].extend(E)
+            ctl["N_m"].extend(N)
+        tick((j + 1) / A)
+    as_arrays = (lambda d: {c: np.asarray(v, dtype=object if c == "alignment" else float)
+                            for c, v in d.items()})
+    return as_arrays(pts), (as_arrays(ctl) if evaluate_controls else None), empty

@@ -97,8 +97,6 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
                                             float)
         cols["crs"] = _const(n, meta.get("crs", ""))
         out["benchmarks"] = (cols, np.column_stack([E, N]))
-    ok = np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN)
-    idx = np.flatnonzero(ok)
     keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
             "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
     # the significance verdict (to select moving benchmarks) and the survey's own
@@ -106,28 +104,21 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
     keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
     if "vectors" in layers or "ellipses" in layers:
-        lines = L.vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
+        cov = tuple(np.asarray(c[k], float) for k in ("cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"))
+        drawn = L.shift_vectors(E, N, dE, dN, cov, x, confidence, n_vertices,
+                                ellipses="ellipses" in layers)
     if "vectors" in layers:
+        idx, new, lines = drawn["vectors"]
         cols = {k: np.asarray(c[k])[idx] for k in keep}
-        cols["exaggeration"] = _const(len(idx), x, float)
-        cols["drawn_length_m"] = np.hypot(lines[:, 1, 0] - lines[:, 0, 0],
-                                          lines[:, 1, 1] - lines[:, 0, 1])
+        cols["exaggeration"], cols["drawn_length_m"] = new["exaggeration"], new["drawn_length_m"]
         out["vectors"] = (cols, lines)
     if "ellipses" in layers:
-        rings, a, b, az = L.error_ellipses(lines[:, 1, 0], lines[:, 1, 1],
-                                           np.asarray(c["cov_EE_mm2"], float)[idx],
-                                           np.asarray(c["cov_EN_mm2"], float)[idx],
-                                           np.asarray(c["cov_NN_mm2"], float)[idx],
-                                           x, confidence=confidence, n_vertices=n_vertices)
-        good = np.isfinite(a) & np.isfinite(b)
-        cols = {k: np.asarray(c[k])[idx][good] for k in keep}
-        cols["semi_major_mm"], cols["semi_minor_mm"] = a[good], b[good]
-        cols["major_azimuth_deg"] = az[good]
-        # probability of the drawn ellipse: 1-sigma (0.3935 in 2D) unless chosen
-        cols["confidence"] = _const(int(good.sum()), 0.3935 if confidence is None
-                                    else float(confidence), float)
-        cols["exaggeration"] = _const(int(good.sum()), x, float)
-        out["ellipses"] = (cols, rings[good])
+        idx, new, rings = drawn["ellipses"]
+        cols = {k: np.asarray(c[k])[idx] for k in keep}
+        # semi-axes (mm), major-axis azimuth, probability (1-sigma: 0.3935), exaggeration
+        cols.update((k, new[k]) for k in ("semi_major_mm", "semi_minor_mm",
+                                          "major_azimuth_deg", "confidence", "exaggeration"))
+        out["ellipses"] = (cols, rings)
     for name, fn in (("alignments", L.alignment_lines), ("profiles", L.profile_lines)):
         if name in layers:
             coords, attrs = fn(meta)

@@ -19,7 +19,11 @@ from ..statistics.significance import error_ellipse
 
 __all__ = ["vector_lines", "vector_tips", "choose_exaggeration", "nice_number",
            "error_ellipses", "ellipse_parameters", "alignment_lines", "profile_lines",
-           "variance_along", "w_test_table", "ADJUSTMENT_FIELDS", "LAYER_NAMES"]
+           "variance_along", "w_test_table", "shift_vectors", "ADJUSTMENT_FIELDS",
+           "ONE_SIGMA_2D", "LAYER_NAMES"]
+
+#: probability of the standard (1-sigma) error ellipse in two dimensions
+ONE_SIGMA_2D = 0.3935
 
 #: layer names, in drawing order (bottom first)
 from .layer_names import LAYER_NAMES  # noqa: E402  (shared with the CLI)
@@ -165,6 +169,61 @@ def error_ellipses(E_tip, N_tip, cov_EE, cov_EN, cov_NN, exaggeration, confidenc
     rings[..., 0] = E_tip[:, None] + sa * ct * uE + sb * st * vE
     rings[..., 1] = N_tip[:, None] + sa * ct * uN + sb * st * vN
     return rings, a, b, az
+
+
+def shift_vectors(E, N, dE_mm, dN_mm, cov=None, exaggeration=None, confidence=None,
+                  n_vertices=64, ellipses=True):
+    """The vectors and error ellipses of horizontal shifts at points: the
+    geometry and the columns the vectors and ellipses layers add.
+
+    Parameters
+    ----------
+    E, N : array_like, shape (n,)
+        Positions, map metres.
+    dE_mm, dN_mm : array_like, shape (n,)
+        Horizontal shifts, grid mm.
+    cov : (cov_EE, cov_EN, cov_NN) of array_like, optional
+        Their covariance, mm^2; no ellipses without it.
+    exaggeration : float, optional
+        Default :func:`choose_exaggeration`.
+    confidence : float, optional
+        Probability of the ellipses (default the 1-sigma ellipse, probability
+        :data:`ONE_SIGMA_2D`).
+    ellipses : bool
+        False: the vectors alone.
+
+    Returns
+    -------
+    dict
+        ``exaggeration``; ``vectors``: (rows, columns, lines [m, 2, 2]) of the
+        points with a position and a shift, columns ``dE_mm, dN_mm,
+        d_horizontal_mm, azimuth_deg`` (grid), ``exaggeration``,
+        ``drawn_length_m``; ``ellipses``: (rows, columns, rings) of those with a
+        finite covariance, columns ``semi_major_mm, semi_minor_mm,
+        major_azimuth_deg, confidence, exaggeration`` (None without ``cov``).
+    """
+    from ..method.frames import grid_azimuth
+    E, N, dE, dN = _f(E), _f(N), _f(dE_mm), _f(dN_mm)
+    d_h = np.hypot(dE, dN)
+    x = float(choose_exaggeration(E, N, d_h) if exaggeration is None else exaggeration)
+    idx = np.flatnonzero(np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN))
+    lines = vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
+    vec = {"dE_mm": dE[idx], "dN_mm": dN[idx], "d_horizontal_mm": d_h[idx],
+           "azimuth_deg": grid_azimuth(dE[idx], dN[idx]), "exaggeration": np.full(len(idx), x),
+           "drawn_length_m": np.hypot(lines[:, 1, 0] - lines[:, 0, 0],
+                                      lines[:, 1, 1] - lines[:, 0, 1])}
+    out = {"exaggeration": x, "vectors": (idx, vec, lines), "ellipses": None}
+    if cov is None or not ellipses:
+        return out
+    rings, a, b, az = error_ellipses(lines[:, 1, 0], lines[:, 1, 1], *(_f(c)[idx] for c in cov),
+                                     x, confidence=confidence, n_vertices=n_vertices)
+    good = np.isfinite(a) & np.isfinite(b)
+    m = int(good.sum())
+    ell = {"semi_major_mm": a[good], "semi_minor_mm": b[good], "major_azimuth_deg": az[good],
+           "confidence": np.full(m, ONE_SIGMA_2D if confidence is None else float(confidence)),
+           "exaggeration": np.full(m, x)}
+    out["ellipses"] = (idx[good], ell, rings[good])
+    return out
 
 
 def variance_along(cov_EE, cov_EN, cov_NN, azimuth_deg):

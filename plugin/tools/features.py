@@ -19,7 +19,7 @@ from .feedback import CHUNK, Canceled
 from ...core.outputs import gpkg_fill
 
 __all__ = ["fields_for", "column_values", "attribute_rows", "column_rows", "WkbGeometries",
-           "geometries", "write_features"]
+           "geometries", "write_features", "extended_rows"]
 
 
 def fields_for(columns, names=None):
@@ -130,3 +130,26 @@ def write_features(sink, fields, rows, geoms, feedback, lo, hi):
                 sink.lastError() if hasattr(sink, "lastError") else ""))
         if feedback is not None and n:
             feedback.setProgress(lo + (hi - lo) * stop / n)
+
+
+def extended_rows(in_fields, feats, idx, new, names):
+    """Output fields and attribute rows that keep the input's attributes.
+
+    Rows ``idx`` of the input features ``feats`` with the columns ``names`` of
+    ``new`` (arrays over ``idx``) added as Double fields, or written over the
+    input's field of that name.  Returns (QgsFields, rows).
+    """
+    fields = QgsFields(in_fields)
+    add = [n for n in names if fields.indexOf(n) < 0]
+    for n in add:
+        fields.append(QgsField(n, QVariant.Double))
+    replace = {n: fields.indexOf(n) for n in names if n not in add}
+    values = {n: column_values(new[n]) for n in names}
+    rows = []
+    for j, i in enumerate(idx):
+        attrs = list(feats[i].attributes())
+        for n, col in replace.items():
+            attrs[col] = values[n][j]
+        attrs.extend(values[n][j] for n in add)
+        rows.append(attrs)
+    return fields, rows

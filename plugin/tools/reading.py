@@ -14,6 +14,7 @@ from qgis.core import (
     QgsGeometry,
     QgsProcessingException,
     QgsVectorLayer,
+    QgsWkbTypes,
 )
 from qgis.PyQt.QtCore import QVariant
 
@@ -22,7 +23,7 @@ from ...core.input.errors import SurveyError
 from ...core.input.tables import RawTable, TextCodes, factorize
 
 __all__ = ["source_name", "clean_column", "table_from_source", "bulk_layer", "check_fields",
-           "field_floats"]
+           "field_floats", "line_ends", "features_table"]
 
 
 def source_name(source, fallback):
@@ -265,3 +266,57 @@ def field_floats(source, names, feedback=None, transform=None, name="layer"):
     """Numeric columns of ``source`` via the core's RawTable (same checks and
     messages as the CSV reader), plus point coordinates: (table, E, N)."""
     return table_from_source(source, name, feedback, with_xy=True, transform=transform)
+
+
+def line_ends(source, id_field=None, transform=None, with_z=False, first_only=False,
+              feedback=None):
+    """[(id, first vertex, last vertex)] of the (multi)line features of ``source``
+    with two or more vertices, transformed with ``transform``; vertices as
+    (x, y) or, ``with_z``, (x, y, z) (0 without Z).  ``id``: the ``id_field``
+    value as text, else the feature id.  ``first_only``: stop at the first line."""
+    out = []
+    for feat in source.getFeatures():
+        if feedback is not None and feedback.isCanceled():
+            raise Canceled()
+        g = QgsGeometry(feat.geometry())
+        if g.isEmpty():
+            continue
+        if transform is not None:
+            g.transform(transform)
+        v = list(g.vertices())
+        if len(v) < 2:
+            continue
+        has_z = with_z and QgsWkbTypes.hasZ(g.wkbType())
+        ends = [(p.x(), p.y()) + (((p.z() if has_z else 0.0),) if with_z else ())
+                for p in (v[0], v[-1])]
+        out.append((str(feat[id_field]) if id_field else str(feat.id()), ends[0], ends[1]))
+        if first_only:
+            break
+    return out
+
+
+def features_table(source, name, feedback=None, transform=None):
+    """(features, RawTable of their attributes, E, N of their points) of a point
+    or table source, read feature by feature (the features are kept: their
+    attributes go to the outputs); E, N NaN where a feature has no geometry,
+    a line or polygon's centroid otherwise."""
+    feats, E, N = [], [], []
+    for i, feat in enumerate(source.getFeatures()):
+        if i % CHUNK == 0 and feedback is not None and feedback.isCanceled():
+            raise Canceled()
+        g = QgsGeometry(feat.geometry())
+        if transform is not None and not g.isEmpty():
+            g.transform(transform)
+        p = g.constGet() if not g.isEmpty() else None
+        if p is not None and not hasattr(p, "x"):
+            p = g.centroid().constGet()
+        E.append(p.x() if p is not None else np.nan)
+        N.append(p.y() if p is not None else np.nan)
+        feats.append(feat)
+    header = [f.name() for f in source.fields()]
+    rows = [feat.attributes() for feat in feats]
+    if rows:
+        cols = [clean_column(list(c)) for c in zip(*rows)]
+        rows = [list(r) for r in zip(*cols)]
+    table = RawTable.from_rows(name, header, rows, [ft.id() for ft in feats])
+    return feats, table, np.asarray(E, float), np.asarray(N, float)

@@ -179,9 +179,15 @@ def test_displacement_vectors_equal_the_core(run_algorithm, shifts):
             assert feat["id"] == bid
             verts = np.array([(v.x(), v.y()) for v in feat.geometry().vertices()])
             assert np.max(np.abs(verts - ref)) < 1e-9
-        if name == "ellipses":
-            got = layer_columns(o[key])
-            assert np.allclose(got["semi_major_mm"], cols["semi_major_mm"], atol=TOL, rtol=0)
+        # the fields it adds are the shifts layers' (one formula: layers.shift_vectors)
+        got = layer_columns(o[key])
+        added = (("dE_mm", "dN_mm", "d_horizontal_mm", "azimuth_deg", "exaggeration",
+                  "drawn_length_m") if name == "vectors" else
+                 ("semi_major_mm", "semi_minor_mm", "major_azimuth_deg", "confidence",
+                  "exaggeration"))
+        for col in added:
+            assert np.allclose(np.array(got[col], float), np.asarray(cols[col], float),
+                               atol=TOL, rtol=0), (name, col)
     assert o["EXAGGERATION_USED"] == 200.0
     # automatic exaggeration: the core's choice
     auto = run_algorithm("displacementvectors", {"INPUT": out["OUTPUT"], "VECTORS": "TEMPORARY_OUTPUT"})
