@@ -313,7 +313,7 @@ def cli_message(path):
 
 
 @pytest.mark.parametrize("crs", ["EPSG:4326", "+proj=longlat +ellps=GRS80 +no_defs",
-                                 "EPSG:999999", "not a crs"])
+                                 "EPSG:4978", "EPSG:999999", "not a crs"])
 def test_bad_crs_gets_the_clis_message(run_algorithm, tmp_path, crs):
     path, _, _ = simulate(tmp_path / "bad", "proj")
     toml = path.read_text(encoding="utf-8")
@@ -328,7 +328,7 @@ def test_bad_crs_gets_the_clis_message(run_algorithm, tmp_path, crs):
 
 def test_unit_less_and_feet_crs_are_refused(run_algorithm, tmp_path):
     path, _, _ = simulate(tmp_path / "feet", "proj")
-    for crs in ("+proj=tmerc +lon_0=24 +ellps=GRS80 +units=us-ft +no_defs",
+    for crs in ("+proj=tmerc +lon_0=24 +ellps=GRS80 +units=us-ft +no_defs", "EPSG:2263",
                 LOCAL_CRS.replace('LENGTHUNIT["metre",1]', 'LENGTHUNIT["foot",0.3048]')):
         toml = path.read_text(encoding="utf-8")
         start = toml.index("crs = ")
@@ -344,3 +344,44 @@ def test_unit_less_and_feet_crs_are_refused(run_algorithm, tmp_path):
     params["BENCHMARKS"] = geo
     with pytest.raises(QgsProcessingException, match="is not projected"):
         run_algorithm("benchmarkshifts", params)
+
+
+@pytest.mark.parametrize("key", sorted(SITES))
+def test_every_algorithm_takes_the_crs(run_algorithm, key):
+    """Accuracy planning and Displacement vectors in the same CRSs: the CLI's grid
+    factor (k = 1 on the local grid)."""
+    from qgis.core import QgsGeometry
+    from qgis.PyQt.QtCore import QVariant
+
+    from demo_layers import memory_table
+    text, (E0, N0) = SITES[key]
+    crs = qgis_crs(text)
+    S, O = (E0, N0, 410.0), (E0 + 90.0, N0 + 120.0, 400.0)
+    line = memory_table("planned", ["id"], [["P1"]], "LineStringZ", "EPSG:32635")
+    line.setCrs(crs)
+    line.startEditing()
+    line.changeGeometry(next(line.getFeatures()).id(),
+                        QgsGeometry.fromWkt("LineStringZ (%r %r %r, %r %r %r)" % (S + O)))
+    line.commitChanges()
+    o = run_algorithm("accuracyplanning", {"INPUT": line, "STEP": 50.0,
+                                           "OUTPUT": "TEMPORARY_OUTPUT"})
+    mid = [(S[i] + O[i]) / 2 for i in range(3)]
+    k = (1.0 if key == "local" else
+         float(core("input.crs").site_factors(text, [mid[0]], [mid[1]], [mid[2]])["combined"][0]))
+    assert o["OUTPUT"].crs() == crs
+    assert layer_columns(o["OUTPUT"])["distance_m"][0] == pytest.approx(50.0 / k, abs=1e-9)
+    pts = memory_table("shifts", ["id", "dX_mm", "d_along_mm", "az", "H_m"],
+                       [["B1", 12.0, -30.0, 35.0, 405.0]], "Point", "EPSG:32635",
+                       {n: QVariant.Double for n in ("dX_mm", "d_along_mm", "az", "H_m")})
+    pts.setCrs(crs)
+    pts.startEditing()
+    pts.changeGeometry(next(pts.getFeatures()).id(),
+                       QgsGeometry.fromWkt("Point (%r %r)" % (mid[0], mid[1])))
+    pts.commitChanges()
+    o = run_algorithm("displacementvectors", {"INPUT": pts, "MODE": 1, "FIELD_AZIMUTH": "az",
+                                              "EXAGGERATION": 100.0,
+                                              "VECTORS": "TEMPORARY_OUTPUT"})
+    got = layer_columns(o["VECTORS"])
+    dE, dN, _ = core("method.frames").shift_alignment2map([12.0], [-30.0], [0.0], [35.0], k)
+    assert got["dE_mm"][0] == pytest.approx(float(dE[0]), abs=1e-9)
+    assert got["dN_mm"][0] == pytest.approx(float(dN[0]), abs=1e-9)
