@@ -25,7 +25,9 @@ class RunSurveyAlgorithm(ProfileShiftAlgorithm):
     def shortHelpString(self):  # noqa: N802 (QGIS's name)
         return self.tr("""
 <p>Reads a survey in the format profileshift/1 (a <code>survey.toml</code> naming its CSV
-tables: benchmarks, geodetic, taping, parallaxes; paths relative to the TOML file) and
+tables: benchmarks, geodetic, taping, parallaxes, or images instead of parallaxes, which
+are then measured with the defaults of <i>Pseudo-parallaxes from images</i>; paths
+relative to the TOML file) and
 reduces it exactly as <code>profileshift run</code> does, with the grid scale of the
 survey CRS at each alignment computed by QGIS. The survey's <code>crs</code> may be any
 definition the CLI reads (EPSG code, PROJ string, WKT, a local engineering grid) or a
@@ -52,6 +54,9 @@ clockwise from grid north, degrees.</p>
             feedback.setProgress(0)
             method, alpha = method_and_alpha(self, parameters, context, first=True)
             survey = read_two_epoch_survey(path)
+            if survey.options.get("images") is not None:     # plates as images: measure
+                from ..core.measurement.measure import measure_survey
+                survey, _ = measure_survey(survey)
             feedback.setProgress(20)
             crs = crs_from_definition(survey.crs)
             bm = survey.benchmarks

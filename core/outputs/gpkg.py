@@ -77,32 +77,15 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     lines, (n, m, 2) rings for polygons.
     """
     c, meta = results.columns, results.meta
-    n = len(results)
     E, N = np.asarray(c["E_m"], float), np.asarray(c["N_m"], float)
     dE, dN = np.asarray(c["dE_mm"], float), np.asarray(c["dN_mm"], float)
     if exaggeration is None:
         exaggeration = L.choose_exaggeration(E, N, c["d_horizontal_mm"])
     x = float(exaggeration)
     out = {"exaggeration": x}
-    ep = list(meta.get("epochs", ["", ""]))
     if "benchmarks" in layers:
-        cols = dict(c)
-        cols["survey"] = _const(n, meta.get("survey", ""))
-        cols["reference_epoch"] = _const(n, ep[0])
-        cols["current_epoch"] = _const(n, ep[1])
-        cols["controls"] = _per_alignment(meta, c["alignment"], "controls", "")
-        cols["focal_length_mm"] = _const(n, float(meta.get("focal_length_mm") or np.nan),
-                                         float)
-        cols["grid_scale"] = _per_alignment(meta, c["alignment"], "grid_scale", np.nan,
-                                            float)
-        cols["crs"] = _const(n, meta.get("crs", ""))
-        out["benchmarks"] = (cols, np.column_stack([E, N]))
-    keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
-            "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
-    # the significance verdict (to select moving benchmarks) and the survey's own
-    # extra columns (FORMAT.md: carried to the outputs)
-    keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
-    keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
+        out["benchmarks"] = (_benchmark_columns(c, meta, len(results)), np.column_stack([E, N]))
+    keep = _vector_columns(c, meta)
     if "vectors" in layers or "ellipses" in layers:
         cov = tuple(np.asarray(c[k], float) for k in ("cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"))
         drawn = L.shift_vectors(E, N, dE, dN, cov, x, confidence, n_vertices,
@@ -113,12 +96,7 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
         cols["exaggeration"], cols["drawn_length_m"] = new["exaggeration"], new["drawn_length_m"]
         out["vectors"] = (cols, lines)
     if "ellipses" in layers:
-        idx, new, rings = drawn["ellipses"]
-        cols = {k: np.asarray(c[k])[idx] for k in keep}
-        # semi-axes (mm), major-axis azimuth, probability (1-sigma: 0.3935), exaggeration
-        cols.update((k, new[k]) for k in ("semi_major_mm", "semi_minor_mm",
-                                          "major_azimuth_deg", "confidence", "exaggeration"))
-        out["ellipses"] = (cols, rings)
+        out["ellipses"] = _ellipses(c, keep, drawn["ellipses"])
     for name, fn in (("alignments", L.alignment_lines), ("profiles", L.profile_lines)):
         if name in layers:
             coords, attrs = fn(meta)
@@ -131,6 +109,43 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
 _LINE_TYPES = dict.fromkeys(("id", "profile", "station", "target", "controls", "orientation",
                              "first", "last", "w_max_point", "snooping_rejects"), object)
 _LINE_TYPES.update(chi2_passed=bool, redundancy=np.int64, iterations=np.int64)
+
+
+def _benchmark_columns(c, meta, n):
+    """``benchmarks``: every result column and the lineage of each row (survey,
+    epochs, controls of its alignment, focal length, grid factor, CRS)."""
+    ep = list(meta.get("epochs", ["", ""]))
+    cols = dict(c)
+    cols["survey"] = _const(n, meta.get("survey", ""))
+    cols["reference_epoch"] = _const(n, ep[0])
+    cols["current_epoch"] = _const(n, ep[1])
+    cols["controls"] = _per_alignment(meta, c["alignment"], "controls", "")
+    cols["focal_length_mm"] = _const(n, float(meta.get("focal_length_mm") or np.nan), float)
+    cols["grid_scale"] = _per_alignment(meta, c["alignment"], "grid_scale", np.nan, float)
+    cols["crs"] = _const(n, meta.get("crs", ""))
+    return cols
+
+
+def _vector_columns(c, meta):
+    """The result columns the vectors and ellipses carry: the shift, its
+    covariance, the significance verdict (to select moving benchmarks) and
+    the survey's own extra columns (FORMAT.md: carried to the outputs)."""
+    keep = ["id", "profile", "alignment", "role", "dE_mm", "dN_mm", "dH_mm",
+            "d_horizontal_mm", "azimuth_deg", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"]
+    keep += [k for k in ("moving", "p_3d", "moving_h", "p_h") if k in c]
+    keep += [k for k in meta.get("extra_columns", []) if k in c and k not in keep]
+    return keep
+
+
+def _ellipses(c, keep, drawn):
+    """``ellipses``: the standard-error ellipses of (dE, dN) at the vector tips
+    (:func:`.layers.shift_vectors`), with their semi-axes (mm), major-axis
+    azimuth, probability (1-sigma: 0.3935 in 2D, unless chosen), exaggeration."""
+    idx, new, rings = drawn
+    cols = {k: np.asarray(c[k])[idx] for k in keep}
+    cols.update((k, new[k]) for k in ("semi_major_mm", "semi_minor_mm", "major_azimuth_deg",
+                                      "confidence", "exaggeration"))
+    return cols, rings
 
 
 def _geometry(kind, coords):
