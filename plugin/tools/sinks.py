@@ -99,12 +99,7 @@ class Sinks:
                 store.removeMapLayer(dest)
         gc.collect()
         for path in set(self.new_files):
-            for p in (path, path + "-wal", path + "-shm", path + "-journal"):
-                if os.path.exists(p):
-                    try:
-                        os.remove(p)
-                    except OSError:
-                        pass
+            _remove_files(path)
         self.dest.clear()
 
     def results(self):
@@ -232,6 +227,7 @@ def memory_destination(sinks, key):
 
 
 def _remove_files(path):
+    """Remove a file and SQLite's companions of it (what is there)."""
     for p in (path, path + "-wal", path + "-shm", path + "-journal"):
         if os.path.exists(p):
             try:

@@ -14,8 +14,6 @@
 """
 
 import json
-import os
-import shutil
 import sqlite3
 import subprocess
 import sys
@@ -28,7 +26,6 @@ from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsProcessingException,
     QgsProcessingFeedback,
-    QgsVectorLayer,
 )
 
 from demo_layers import alignments_layer, core, csv_layer, layer_columns, profiles_layer
@@ -152,6 +149,16 @@ def simulate(folder, key, seed=3):
     return folder / "survey.toml", truth, k
 
 
+def with_crs(path, crs, out=None):
+    """``path``'s survey.toml with another ``crs`` line, written to ``out`` (or in place)."""
+    toml = path.read_text(encoding="utf-8")
+    start = toml.index("crs = ")
+    end = toml.index("\n", start)
+    out = out or path
+    out.write_text(toml[:start] + "crs = " + json.dumps(crs) + toml[end:], encoding="utf-8")
+    return out
+
+
 def cli_results(path, method=None):
     return core("commands.run").load_and_reduce(str(path), method=method)
 
@@ -262,12 +269,7 @@ def test_user_crs_by_name_and_id(run_algorithm, tmp_path):
     try:
         ref = run_algorithm("runsurvey", {"SURVEY": str(path), "OUTPUT": "TEMPORARY_OUTPUT"})
         for text in ("Mine grid P1", "USER:%d" % srs_id):
-            toml = path.read_text(encoding="utf-8")
-            start = toml.index("crs = ")
-            end = toml.index("\n", start)
-            p2 = path.parent / ("survey_%d.toml" % len(text))
-            p2.write_text(toml[:start] + "crs = " + json.dumps(text) + toml[end:],
-                          encoding="utf-8")
+            p2 = with_crs(path, text, path.parent / ("survey_%d.toml" % len(text)))
             out = run_algorithm("runsurvey", {"SURVEY": str(p2), "OUTPUT": "TEMPORARY_OUTPUT"})
             a, b = layer_columns(out["OUTPUT"]), layer_columns(ref["OUTPUT"])
             assert a["dX_mm"] == b["dX_mm"] and a["grid_scale"] == b["grid_scale"]
@@ -315,11 +317,7 @@ def cli_message(path):
 @pytest.mark.parametrize("crs", ["EPSG:4326", "+proj=longlat +ellps=GRS80 +no_defs",
                                  "EPSG:4978", "EPSG:999999", "not a crs"])
 def test_bad_crs_gets_the_clis_message(run_algorithm, tmp_path, crs):
-    path, _, _ = simulate(tmp_path / "bad", "proj")
-    toml = path.read_text(encoding="utf-8")
-    start = toml.index("crs = ")
-    end = toml.index("\n", start)
-    path.write_text(toml[:start] + "crs = " + json.dumps(crs) + toml[end:], encoding="utf-8")
+    path = with_crs(simulate(tmp_path / "bad", "proj")[0], crs)
     expected = cli_message(path)
     with pytest.raises(QgsProcessingException) as e:
         run_algorithm("runsurvey", {"SURVEY": str(path), "OUTPUT": "TEMPORARY_OUTPUT"})
@@ -330,10 +328,7 @@ def test_unit_less_and_feet_crs_are_refused(run_algorithm, tmp_path):
     path, _, _ = simulate(tmp_path / "feet", "proj")
     for crs in ("+proj=tmerc +lon_0=24 +ellps=GRS80 +units=us-ft +no_defs", "EPSG:2263",
                 LOCAL_CRS.replace('LENGTHUNIT["metre",1]', 'LENGTHUNIT["foot",0.3048]')):
-        toml = path.read_text(encoding="utf-8")
-        start = toml.index("crs = ")
-        end = toml.index("\n", start)
-        path.write_text(toml[:start] + "crs = " + json.dumps(crs) + toml[end:], encoding="utf-8")
+        with_crs(path, crs)
         assert "expected metres" in cli_message(path)
         with pytest.raises(QgsProcessingException,
                            match=r"^survey\.toml, line 3, key crs: CRS .* has axis units "
