@@ -189,11 +189,19 @@ def map_picture(results, path, exaggeration=None, dpi=150):
     t1, t2 = _title(meta)
     fig.suptitle(t1, fontsize=13, weight="bold", y=0.975)
     cs = meta.get("crs_site") or {}
-    crs = meta.get("crs", "")
-    ax.set_title(f"{t2}   |   {crs}" + (f" ({cs.get('crs_name')})" if cs.get("crs_name")
-                                          else ""), fontsize=9, color="#333333")
+    ax.set_title(f"{t2}   |   {_crs_title(meta.get('crs', ''), cs.get('crs_name'))}",
+                 fontsize=9, color="#333333")
     fig.savefig(path, format="png", dpi=dpi)
     plt.close(fig)
+
+
+def _crs_title(crs, name):
+    """'EPSG:32635 (WGS 84 / UTM zone 35N)'; a WKT or PROJ string is too long for a
+    title: its name alone (or the start of a PROJ string without one)."""
+    crs = str(crs or "")
+    if "[" in crs or len(crs) > 40:
+        return name if name and name != "unknown" else crs[:40] + "\u2026"
+    return crs + (f" ({name})" if name else "")
 
 
 def _line_label(ax, p0, p1, text, at, offset_pt, kw):
