@@ -27,10 +27,11 @@ SYSTEM_PYTHON=/usr/bin/python3
 # Debian packages the plugin suite needs: QGIS's Python bindings, qgis_process
 # and the desktop application (in the "qgis" package), pytest/numpy for Debian's
 # python3, matplotlib for the history pictures, scipy and PIL for measuring images,
-# and a virtual X server (xvfb-run, with xauth) for the test that starts QGIS desktop
+# pyproj (the plugin suite checks QGIS's grid factors against it), and a virtual X
+# server (xvfb-run, with xauth) for the test that starts QGIS desktop
 # (tests/qgis/test_desktop.py).
 QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy python3-matplotlib
-                   python3-scipy python3-pil xvfb xauth)
+                   python3-scipy python3-pil python3-pyproj xvfb xauth)
 # Debian packages the report tests need: headless Chromium opens report.html,
 # poppler-utils (pdftoppm, pdftotext) turns report.pdf into page images and text.
 REPORT_APT_PACKAGES=(chromium poppler-utils)

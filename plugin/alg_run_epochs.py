@@ -2,7 +2,6 @@
 profileshift/2 in, the layers of ``profileshift epochs`` out."""
 
 from qgis.core import (
-    QgsCoordinateReferenceSystem,
     QgsProcessingException,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
@@ -11,7 +10,7 @@ from qgis.core import (
 from ..core.input.epoch_survey import read_epoch_survey
 from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
-from .tools.crs import check_projected_metres
+from .tools.crs import check_projected_metres, crs_from_definition
 from .tools.feedback import bulk_work, Canceled
 from .tools.temporal import (HELP_SERIES_OUTPUTS, add_series_parameters, reduce_series,
                              write_series_outputs)
@@ -64,8 +63,8 @@ azimuths grid, clockwise from grid north, degrees.</p>
         try:
             feedback.setProgress(0)
             es = read_epoch_survey(path)
-            crs = QgsCoordinateReferenceSystem(es.crs)
-            check_projected_metres(crs)
+            crs = crs_from_definition(es.crs)       # any CRS the CLI reads, or a user CRS
+            check_projected_metres(crs, label=es.crs)
             method = None if choice == 0 else METHOD_CHOICES[choice]
             res = reduce_series(self, parameters, context, feedback, es, crs, method)
             inputs = [path] + list(es.table_paths.values())

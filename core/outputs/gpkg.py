@@ -85,28 +85,30 @@ def layer_tables(results, layers=L.LAYER_NAMES, exaggeration=None, confidence=No
     out = {"exaggeration": x}
     if "benchmarks" in layers:
         out["benchmarks"] = (_benchmark_columns(c, meta, len(results)), np.column_stack([E, N]))
-    idx = np.flatnonzero(np.isfinite(E) & np.isfinite(N) & np.isfinite(dE) & np.isfinite(dN))
     keep = _vector_columns(c, meta)
     if "vectors" in layers or "ellipses" in layers:
-        lines = L.vector_lines(E[idx], N[idx], dE[idx], dN[idx], x)
+        cov = tuple(np.asarray(c[k], float) for k in ("cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"))
+        drawn = L.shift_vectors(E, N, dE, dN, cov, x, confidence, n_vertices,
+                                ellipses="ellipses" in layers)
     if "vectors" in layers:
+        idx, new, lines = drawn["vectors"]
         cols = {k: np.asarray(c[k])[idx] for k in keep}
-        cols["exaggeration"] = _const(len(idx), x, float)
-        cols["drawn_length_m"] = np.hypot(lines[:, 1, 0] - lines[:, 0, 0],
-                                          lines[:, 1, 1] - lines[:, 0, 1])
+        cols["exaggeration"], cols["drawn_length_m"] = new["exaggeration"], new["drawn_length_m"]
         out["vectors"] = (cols, lines)
     if "ellipses" in layers:
-        out["ellipses"] = _ellipses(c, keep, idx, lines, x, confidence, n_vertices)
+        out["ellipses"] = _ellipses(c, keep, drawn["ellipses"])
     for name, fn in (("alignments", L.alignment_lines), ("profiles", L.profile_lines)):
         if name in layers:
             coords, attrs = fn(meta)
-            out[name] = ({k: np.asarray(v, dtype=object if k in _TEXT_LINE_COLUMNS else float)
+            out[name] = ({k: np.asarray(v, dtype=_LINE_TYPES.get(k, float))
                           for k, v in attrs.items()}, coords)
     return out
 
 
-_TEXT_LINE_COLUMNS = ("id", "profile", "station", "target", "controls", "orientation",
-                      "first", "last")
+# the line layers' fields that are not floats
+_LINE_TYPES = dict.fromkeys(("id", "profile", "station", "target", "controls", "orientation",
+                             "first", "last", "w_max_point", "snooping_rejects"), object)
+_LINE_TYPES.update(chi2_passed=bool, redundancy=np.int64, iterations=np.int64)
 
 
 def _benchmark_columns(c, meta, n):
@@ -135,23 +137,15 @@ def _vector_columns(c, meta):
     return keep
 
 
-def _ellipses(c, keep, idx, lines, x, confidence, n_vertices):
+def _ellipses(c, keep, drawn):
     """``ellipses``: the standard-error ellipses of (dE, dN) at the vector tips
-    (rows ``idx``), with their semi-axes (mm), major-axis azimuth, probability."""
-    rings, a, b, az = L.error_ellipses(lines[:, 1, 0], lines[:, 1, 1],
-                                       np.asarray(c["cov_EE_mm2"], float)[idx],
-                                       np.asarray(c["cov_EN_mm2"], float)[idx],
-                                       np.asarray(c["cov_NN_mm2"], float)[idx],
-                                       x, confidence=confidence, n_vertices=n_vertices)
-    good = np.isfinite(a) & np.isfinite(b)
-    cols = {k: np.asarray(c[k])[idx][good] for k in keep}
-    cols["semi_major_mm"], cols["semi_minor_mm"] = a[good], b[good]
-    cols["major_azimuth_deg"] = az[good]
-    # probability of the drawn ellipse: 1-sigma (0.3935 in 2D) unless chosen
-    cols["confidence"] = _const(int(good.sum()), 0.3935 if confidence is None
-                                else float(confidence), float)
-    cols["exaggeration"] = _const(int(good.sum()), x, float)
-    return cols, rings[good]
+    (:func:`.layers.shift_vectors`), with their semi-axes (mm), major-axis
+    azimuth, probability (1-sigma: 0.3935 in 2D, unless chosen), exaggeration."""
+    idx, new, rings = drawn
+    cols = {k: np.asarray(c[k])[idx] for k in keep}
+    cols.update((k, new[k]) for k in ("semi_major_mm", "semi_minor_mm", "major_azimuth_deg",
+                                      "confidence", "exaggeration"))
+    return cols, rings
 
 
 def _geometry(kind, coords):
