@@ -289,3 +289,27 @@ def test_report_progress_goes_through_its_stages(tmp_path):
     stages = [m.group(1) for m in re.finditer(r"\r(\w+)\s+\[", text)]
     assert list(dict.fromkeys(stages)) == ["drawing", "html", "pdf"]
     assert "100%" in text
+
+
+@need_chromium
+@need_poppler
+def test_html_prints_one_profile_a_page(tmp_path):
+    """Chromium prints the page with its print style sheet: every profile of a survey of
+    three starts a page of its own."""
+    from big_survey import write_big_survey
+    survey = write_big_survey(tmp_path / "s", 3)
+    assert main(["report", survey, "-o", str(tmp_path / "rep"), "-q", "--format", "html"]) == 0
+    pdf = tmp_path / "printed.pdf"
+    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                    "--no-pdf-header-footer", f"--user-data-dir={tmp_path / 'profile'}",
+                    f"--print-to-pdf={pdf}", (tmp_path / "rep" / "report.html").as_uri()],
+                   capture_output=True, timeout=120, check=False)
+    pages = _pages(pdf, tmp_path)
+    assert all(_ink(p) > 0.01 for p in pages)
+    tops = []
+    for k in range(1, len(pages) + 1):
+        text = subprocess.run(["pdftotext", "-f", str(k), "-l", str(k), str(pdf), "-"],
+                              capture_output=True, text=True, check=True).stdout
+        tops.append(text.lstrip().split("\n", 1)[0].strip())
+    assert [t for t in tops if t.startswith("Profile ")] == ["Profile P0", "Profile P1",
+                                                            "Profile P2"]
