@@ -72,7 +72,7 @@
         <text-buffer bufferDraw="1" bufferSize="0.8" bufferSizeUnits="MM" bufferColor="255,255,255,255" bufferOpacity="0.85" bufferNoFill="1" bufferJoinStyle="128"/>
       </text-style>
       <text-format wrapChar="" multilineAlign="0" plussign="0" reverseDirectionSymbol="0" leftDirectionSymbol="&lt;" rightDirectionSymbol=">" addDirectionSymbol="0" formatNumbers="0" decimals="3"/>
-      <placement placement="6" predefinedPositionOrder="TR,TL,BR,BL,R,L,TSR,BSR" dist="1.2" distUnits="MM" priority="5" offsetType="0"/>
+      <placement placement="6" predefinedPositionOrder="BR,BL,B,R,L,TR,TL,BSR" dist="1.2" distUnits="MM" priority="5" offsetType="0"/>
       <rendering scaleVisibility="0" obstacle="1" fontLimitPixelSize="0" upsidedownLabels="0" displayAll="1" maxNumLabels="2000" limitNumLabels="0" mergeLines="0" drawLabels="1" minFeatureSize="0" labelPerPart="0" zIndex="1"/>
     </settings>
   </labeling>
