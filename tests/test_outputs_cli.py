@@ -465,3 +465,27 @@ def test_extra_benchmark_columns_are_carried_to_every_output(tmp_path):
         assert "owner" in df.columns, layer
         assert dict(zip(df["id"], df["owner"]))["R5"] == "team-1", layer
     assert "moving" in pyogrio.read_dataframe(out / "results.gpkg", layer="vectors").columns
+
+
+def test_alpha_is_the_level_of_the_shift_test(tmp_path, capsys):
+    """--alpha reaches the test of every shift: the critical value of T_3d (chi2(3))
+    and so the moving flag follow it; a level outside (0, 1) is one line, exit 2."""
+    import csv as _csv
+    from profileshift.statistics.distributions import chi2_ppf
+    rows = {}
+    for a in ("0.05", "0.6"):
+        out = tmp_path / a
+        assert main(["demo", "-o", str(out), "--format", "csv", "--no-pictures", "-q",
+                     "--alpha", a]) == 0
+        rows[a] = list(_csv.DictReader(open(out / "results.csv")))
+    for a, rs in rows.items():
+        crit = float(chi2_ppf(1 - float(a), 3))
+        for r in rs:
+            if r["T_3d"]:
+                assert (r["moving"] == "True") == (float(r["T_3d"]) > crit), (a, r["id"])
+    moving = {a: sum(r["moving"] == "True" for r in rs) for a, rs in rows.items()}
+    assert moving["0.6"] > moving["0.05"]            # R1 (p = 0.51) moves at 0.6 only
+    assert main(["demo", "-o", str(tmp_path / "bad"), "--alpha", "1.5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["profileshift: error: --alpha must lie between 0 and 1, got 1.5"]
+    assert not (tmp_path / "bad").exists()

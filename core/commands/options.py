@@ -13,6 +13,7 @@ from ..outputs.layer_names import LAYER_NAMES
 from ..outputs.writing import DEFAULT_FORMATS, FORMATS, OutputRequest
 
 __all__ = ["add_common_arguments", "add_output_arguments", "output_request", "progress_bar",
+           "significance_level",
            "METHOD_CHOICES"]
 
 METHOD_CHOICES = ("rigorous", "paper", "adjusted")
@@ -25,9 +26,20 @@ def add_common_arguments(sp, methods=METHOD_CHOICES):
     sp.add_argument("--method", choices=list(methods),
                     help="override the survey's [options] method")
     sp.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    sp.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                    help="significance level of the test of every shift (moving or not) and "
+                         "of the adjusted method's variance-factor test (default 0.05)")
     g = sp.add_mutually_exclusive_group()
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="print more detail")
+
+
+def significance_level(args):
+    """The --alpha of the parsed options, checked: 0 < alpha < 1."""
+    alpha = getattr(args, "alpha", 0.05)
+    if not (math.isfinite(alpha) and 0.0 < alpha < 1.0):
+        raise SurveyError(f"--alpha must lie between 0 and 1, got {alpha}")
+    return alpha
 
 
 def add_output_arguments(sp):

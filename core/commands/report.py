@@ -7,7 +7,7 @@ survey, the DEM) prints one line and exits 2; no partial report is written.
 import os
 import shlex
 
-from .options import add_common_arguments, progress_bar
+from .options import add_common_arguments, progress_bar, significance_level
 
 __all__ = ["add_command", "run_report"]
 
@@ -44,7 +44,7 @@ def _is_many_series(path):
     return str(data.get("format", "")).strip() == "profileshift/2"
 
 
-def _reduce_series(path, method):
+def _reduce_series(path, method, alpha=0.05):
     """Many series: (the reference-to-last pair's results and survey, series, inputs)."""
     from ..input.crs import add_survey_crs_lineage, survey_grid_scale
     from ..input.epoch_survey import read_epoch_survey
@@ -52,7 +52,7 @@ def _reduce_series(path, method):
     es = read_epoch_survey(path)
     for p in es.pairs:
         survey_grid_scale(p.survey)
-    res = reduce_epochs(es, method=method, grid_scale=survey_grid_scale)
+    res = reduce_epochs(es, method=method, grid_scale=survey_grid_scale, alpha=alpha)
     last = res.meta["epochs"][-1]["id"]
     pick = [(p, r) for p, r in res.pairs if p.kind == "direct" and p.current == last] \
         or res.pairs[-1:]
@@ -66,17 +66,20 @@ def run_report(args):
     from ..outputs.report import ReportRequest, write_report
     from .run import load_and_reduce
     request = ReportRequest(formats=_formats(args), dem=args.dem, overwrite=args.overwrite)
+    alpha = significance_level(args)
     bar = progress_bar(args)
     if _is_many_series(args.survey):
-        results, survey, epochs, inputs = _reduce_series(args.survey, args.method)
+        results, survey, epochs, inputs = _reduce_series(args.survey, args.method, alpha)
     else:
-        survey, results = load_and_reduce(args.survey, args.method, bar, args=args)
+        survey, results = load_and_reduce(args.survey, args.method, bar, args=args,
+                                          alpha=alpha)
         epochs = None
         inputs = [os.path.abspath(args.survey)] + list(
             survey.options.get("table_paths", {}).values())
     argv = getattr(args, "argv", None)
     command = "profileshift " + shlex.join(argv) if argv is not None else "profileshift report"
-    options = dict(method=results.meta.get("method"), formats=",".join(request.formats),
+    options = dict(method=results.meta.get("method"), alpha=alpha,
+                   formats=",".join(request.formats),
                    dem=args.dem or "none",
                    **{f"survey {k}": v for k, v in (survey.options or {}).items()
                       if k != "table_paths"})

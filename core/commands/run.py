@@ -8,7 +8,8 @@ its one line and exits 2, and nothing is written then.
 import os
 
 from .measure import add_measure_arguments, measure_loaded
-from .options import add_common_arguments, add_output_arguments, output_request, progress_bar
+from .options import (add_common_arguments, add_output_arguments, output_request, progress_bar,
+                      significance_level)
 
 __all__ = ["add_commands", "load_and_reduce", "run_survey", "add_picture_arguments",
            "picture_request"]
@@ -60,9 +61,10 @@ def _say(args, *msg):
         print(*msg)
 
 
-def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None):
+def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05):
     """Read, check and reduce a survey file: (survey, results).  A survey naming
-    images is measured first (the options in ``args``, see commands/measure.py)."""
+    images is measured first (the options in ``args``, see commands/measure.py);
+    ``alpha`` is the level of the significance tests."""
     from ..input.crs import add_survey_crs_lineage, survey_grid_scale
     from ..input.survey import read_survey
     from ..method.dispatch import reduce_survey
@@ -71,7 +73,8 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None)
     if survey.options.get("images") is not None:
         survey, _ = measure_loaded(survey, args, [os.path.abspath(path)] + list(
             survey.options.get("table_paths", {}).values()))
-    res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress)
+    res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress,
+                        alpha=alpha)
     if "measurement" in survey.options:
         from ..measurement.measure import add_quality_columns
         add_quality_columns(res, survey.options["measurement"])
@@ -84,8 +87,9 @@ def run_survey(args, path):
     """Reduce the survey at ``path`` and write the requested outputs."""
     from ..outputs.writing import pictures_note, write_outputs
     request = picture_request(args)
+    alpha = significance_level(args)
     bar = progress_bar(args)
-    survey, res = load_and_reduce(path, args.method, bar, args=args)
+    survey, res = load_and_reduce(path, args.method, bar, args=args, alpha=alpha)
     inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
     if "measurement" in survey.options:     # the measured record beside the results
         request.extra["parallaxes.csv"] = survey.options["measurement"].csv_text()

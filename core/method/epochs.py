@@ -332,12 +332,12 @@ def reduce_epochs(es, method=None, grid_scale=1.0, progress=None, min_dof_scale=
         Degrees of freedom from which the standard errors of the fit are
         scaled by the a-posteriori sigma0.
     alpha : float
-        Level of the velocity test.
+        Level of the velocity test and of the test of every pair's shifts.
     """
     tick = progress or (lambda fr: None)
     ep_ids = [e for e, _ in es.epochs]
     dates = [d for _, d in es.epochs]
-    runner = _PairRunner(es, method, grid_scale, tick)
+    runner = _PairRunner(es, method, grid_scale, tick, alpha)
     cum = _Cumulative(len(es.benchmarks), len(ep_ids))
     for j in range(1, len(ep_ids)):
         _add_epoch(es, runner, cum, j, ep_ids[j], ep_ids[j - 1])
@@ -361,12 +361,14 @@ class _PairRunner:
     """Reduces the epoch pairs one by one and gathers what the pairs say of each
     benchmark: its highest ``role`` and its ``alignment`` (``(nb,)``), its
     ``chainage`` (from the first direct pair that gives it), the warnings
-    (prefixed with the pair) and the ``reduced`` (Pair, Results)."""
+    (prefixed with the pair) and the ``reduced`` (Pair, Results).  Each pair's shifts
+    are tested at ``alpha``, the level of the velocity test."""
 
-    def __init__(self, es, method, grid_scale, tick):
+    def __init__(self, es, method, grid_scale, tick, alpha=0.05):
         nb = len(es.benchmarks)
         self.n_pairs = len(es.pairs)
         self.method, self.grid_scale, self.tick = method, grid_scale, tick
+        self.alpha = alpha
         self.role = np.array([""] * nb, dtype=object)
         self.align = np.array([""] * nb, dtype=object)
         self.chain = np.full(nb, np.nan)
@@ -379,7 +381,7 @@ class _PairRunner:
         s = p.survey if moved is None else _moved(p.survey, *moved)
         k = self.grid_scale(s) if callable(self.grid_scale) else self.grid_scale
         try:
-            res = reduce_survey(s, method=self.method, grid_scale=k)
+            res = reduce_survey(s, method=self.method, grid_scale=k, alpha=self.alpha)
         except SurveyError as e:
             raise label_pair_error(e, f"epoch {p.current} against {p.reference}") from None
         self.reduced.append((p, res))
