@@ -14,6 +14,12 @@ Index conventions used throughout the package
   then its photographed benchmarks.  ``survey.ap_*`` arrays are indexed by g.
 * *plate index* ``k``: position of a plate number in the sorted plate list of
   its alignment, ``0 .. n_plates - 1``.
+
+Every check works on whole columns (codes, bincounts, one sort): the cost of
+building a survey grows with its rows, whatever the number of profiles and
+alignments.  Where several things are wrong, the message is about the first
+one in the order of the checks below (tables in the order benchmarks,
+profiles, alignments, geodetic, taping, parallaxes; rows in table order).
 """
 
 import os
@@ -23,9 +29,17 @@ import numpy as np
 from .model import (ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET, FORMATS, METHODS, Alignment,
                     Benchmarks, Geodetic, Pointings, Profile, Survey, Taping)
 from .survey_file import Meta, TomlText, get_value, iso_date, load_toml
-from .tables import groups, groups_of, read_csv_table
+from .tables import first_rows, lookup_codes, read_csv_table
 
-__all__ = ["read_survey", "build_survey"]
+__all__ = ["read_survey", "build_survey", "NUMBER_COLUMNS"]
+
+#: The number columns of each table (read in C by the fast CSV route).
+NUMBER_COLUMNS = {
+    "benchmarks": ("E_m", "N_m", "H_m"),
+    "geodetic": ("dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm"),
+    "taping": ("d_along_mm", "m_along_mm"),
+    "parallaxes": ("plate", "x_mm", "z_mm", "px_mm", "pz_mm"),
+}
 
 
 def read_survey(path):
@@ -46,29 +60,42 @@ def read_survey(path):
         On any bad input, with file, row/line and column/key.
     """
     path = os.fspath(path)
-    name = os.path.basename(path)
+    data, meta = read_survey_file(path)
+    tables, table_paths = read_tables(path, data, meta, ("benchmarks", "geodetic", "taping",
+                                                         "parallaxes"))
+    survey = build_survey(data, tables, source=path, meta=meta)
+    survey.table_names = {k: t.name for k, t in tables.items()}
+    survey.options["table_paths"] = table_paths
+    return survey
+
+
+def read_survey_file(path):
+    """The survey file's metadata dict and a :class:`Meta` that points into it."""
     data, text = load_toml(path)
-    meta = Meta(data, name, TomlText(path, text))
+    return data, Meta(data, os.path.basename(path), TomlText(path, text))
+
+
+def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS):
+    """The tables named in ``[tables]``, read by :func:`.tables.read_csv_table`:
+    ({key: RawTable}, {key: absolute path}).  A survey without ``[[alignment]]``
+    needs no taping or parallaxes."""
     base = os.path.dirname(os.path.abspath(path))
     tables_d = data.get("tables")
     if not isinstance(tables_d, dict):
         raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
                          "and parallaxes", None, label="tables")
-    tables, table_paths = {}, {}
+    tables, paths = {}, {}
     photogrammetric = bool(data.get("alignment"))
-    for key in ("benchmarks", "geodetic", "taping", "parallaxes"):
+    for key in keys:
         if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
             continue   # a geodetic-only survey needs no taping or parallaxes
         rel = get_value(meta, tables_d, key, str, "tables")
         p = os.path.normpath(os.path.join(base, rel))
-        table_paths[key] = p
         if not os.path.isfile(p):
             raise meta.error(f"table file '{rel}' not found (looked in {base})", key, "tables")
-        tables[key] = read_csv_table(p, rel)
-    survey = build_survey(data, tables, source=path, meta=meta)
-    survey.table_names = {k: t.name for k, t in tables.items()}
-    survey.options["table_paths"] = table_paths
-    return survey
+        paths[key] = p
+        tables[key] = read_csv_table(p, rel, numbers=numbers.get(key, ()))
+    return tables, paths
 
 
 def build_survey(data, tables, source="", meta=None):
@@ -85,6 +112,32 @@ def build_survey(data, tables, source="", meta=None):
         Name of the survey used in messages.
     """
     meta = meta or Meta(data, os.path.basename(source) or "survey", None)
+    head = _survey_head(meta, data, source)
+    bt = tables["benchmarks"]
+    bm, bindex = _benchmarks(bt)
+    profiles = _profiles(meta, data, bm, bindex, bt)
+    alignments, acode = _alignments(meta, data, bm, bindex, bt, profiles, head["f"])
+    ap = _alignment_points(alignments, bm, bindex, bt, acode)
+    geo = _geodetic(meta, tables["geodetic"], alignments, bindex, bt)
+    names = {k: t.name for k, t in tables.items()}
+    if not alignments:
+        e, z = np.zeros(0, dtype=np.int64), np.zeros(0)
+        empty_p = Pointings(e, e, np.zeros(0, bool), z, z, z, z, e)
+        return Survey(head["name"], head["crs"], head["epochs"], head["f"], tuple(profiles), (),
+                      bm, geo, Taping(e, z, z), empty_p, head["tol"], head["method"], (), e, e,
+                      e, source=str(source), table_names=names, options=dict(head["options"]))
+    tap = _taping(tables["taping"], bm, bindex, bt, ap)
+    poi, plates = _pointings(meta, tables["parallaxes"], alignments, bm, bindex, bt, ap)
+    return Survey(head["name"], head["crs"], head["epochs"], head["f"], tuple(profiles),
+                  tuple(alignments), bm, geo, tap, poi, head["tol"], head["method"],
+                  tuple(plates), ap[0], ap[1], ap[2], source=str(source), table_names=names,
+                  options=dict(head["options"]))
+
+
+# ---- the survey file's head -----------------------------------------------------------
+
+def _survey_head(meta, data, source):
+    """Format, name, CRS, epochs, focal length and options, checked."""
     fmt = data.get("format", "profileshift/1")
     if fmt == "profileshift/2":
         raise meta.error("this is a multi-epoch survey (format profileshift/2): reduce it "
@@ -118,31 +171,45 @@ def build_survey(data, tables, source="", meta=None):
     if method not in METHODS:
         raise meta.error(f"method must be one of {', '.join(METHODS)}, got {method!r}",
                          "method", "options")
+    return dict(name=name, crs=crs, epochs=epochs, f=f, tol=tol, method=method, options=opts)
 
-    # ---- benchmarks ------------------------------------------------------
-    bt = tables["benchmarks"]
-    bt.require("id", "profile", "alignment", "E_m", "N_m", "H_m")
+
+# ---- benchmarks and profiles ------------------------------------------------------------
+
+BENCHMARK_COLUMNS = ("id", "profile", "alignment", "E_m", "N_m", "H_m")
+
+
+def _benchmarks(bt):
+    """The benchmarks table: (Benchmarks, {id: row})."""
+    bt.require(*BENCHMARK_COLUMNS)
     ids = bt.strings("id")
     bindex = _no_dupes(bt, ids, "duplicate benchmark id")
     bm = Benchmarks(ids, bt.strings("profile"), bt.strings("alignment", required=False),
                     bt.floats("E_m"), bt.floats("N_m"), bt.floats("H_m"),
-                    bt.extra_columns({"id", "profile", "alignment", "E_m", "N_m", "H_m"}),
-                    bt.row_numbers)
+                    bt.extra_columns(set(BENCHMARK_COLUMNS)), bt.row_numbers)
+    return bm, bindex
 
-    # ---- profiles and alignments ----------------------------------------
+
+def _profiles(meta, data, bm, bindex, bt):
+    """The ``[[profile]]`` list, each with benchmarks and a common line of two of them;
+    every profile of the benchmarks table declared."""
     prof_list = data.get("profile", [])
     if not isinstance(prof_list, list) or not prof_list:
         raise meta.error("expected at least one [[profile]]", None, label="profile")
+    uniq, codes = _factorize(bm.profile)
+    first = first_rows(codes, len(uniq))
+    last = len(codes) - 1 - first_rows(codes[::-1], len(uniq), any_order=True)
+    members = {p: (int(first[u]), int(last[u])) for u, p in enumerate(uniq)}
     profiles = []
     for j, p in enumerate(prof_list):
         pid = get_value(meta, p, "id", str, "profile", j)
-        members = np.flatnonzero(bm.profile == pid)
-        if not members.size:
+        if pid not in members:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
                              f"{bt.name}", "id", "profile", j)
         cl = p.get("common_line")
         if cl is None:
-            cl = (ids[members[0]], ids[members[-1]])
+            i0, i1 = members[pid]
+            cl = (bm.id[i0], bm.id[i1])
         else:
             cl = get_value(meta, p, "common_line", list, "profile", j)
             if len(cl) != 2 or cl[0] == cl[1]:
@@ -153,96 +220,133 @@ def build_survey(data, tables, source="", meta=None):
                     raise meta.error(f"common_line benchmark '{c}' is not in {bt.name}",
                                      "common_line", "profile", j)
         profiles.append(Profile(pid, tuple(cl)))
-    prof_ids = [p.id for p in profiles]
-    for pid, where in groups(bm.profile):
-        if pid not in prof_ids:
+    declared = {p.id for p in profiles}
+    for u, pid in enumerate(uniq):
+        if pid not in declared:
             raise bt.error(f"profile '{pid}' is not declared in the survey's [[profile]] "
-                           f"list ({', '.join(prof_ids)})", where[0], "profile")
+                           f"list ({', '.join(p.id for p in profiles)})", int(first[u]),
+                           "profile")
+    return profiles
 
+
+# ---- alignments -----------------------------------------------------------------------
+
+def _alignments(meta, data, bm, bindex, bt, profiles, f):
+    """The ``[[alignment]]`` list, checked, and the alignment index of every
+    benchmark's alignment column (-1 where empty)."""
     al_list = data.get("alignment", [])
     if not isinstance(al_list, list):
         raise meta.error("expected [[alignment]] tables", None, label="alignment")
-    alignments = []
+    prof_ids = {p.id for p in profiles}
+    alignments, al_index = [], {}
     for j, a in enumerate(al_list):
-        aid = get_value(meta, a, "id", str, "alignment", j)
-        if aid in [x.id for x in alignments]:
-            raise meta.error(f"duplicate alignment id '{aid}'", "id", "alignment", j)
-        prof = get_value(meta, a, "profile", str, "alignment", j)
-        if prof not in prof_ids:
-            raise meta.error(f"unknown profile '{prof}'", "profile", "alignment", j)
-        st = get_value(meta, a, "station", str, "alignment", j)
-        tg = get_value(meta, a, "target", str, "alignment", j)
-        for key, v in (("station", st), ("target", tg)):
-            if v not in bindex:
-                raise meta.error(f"{key} '{v}' is not in {bt.name}", key, "alignment", j)
-        if st == tg:
-            raise meta.error(f"station and target are both '{st}': an alignment needs two "
-                             "different benchmarks", "target", "alignment", j)
-        ctl = get_value(meta, a, "controls", list, "alignment", j, default=[], required=False)
-        for c in ctl:
-            if c not in bindex:
-                raise meta.error(f"control '{c}' is not in {bt.name}", "controls",
-                                 "alignment", j)
-            if c in (st, tg):
-                raise meta.error(f"control '{c}' is the station or the target of the "
-                                 "alignment", "controls", "alignment", j)
-        if len(set(ctl)) != len(ctl):
-            raise meta.error("a control is listed twice", "controls", "alignment", j)
-        h = get_value(meta, a, "instrument_height_m", float, "alignment", j)
-        dh = get_value(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
-        df = get_value(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
-                  required=False)
-        if not 0.0 <= h <= 10.0:
-            raise meta.error(f"instrument_height_m must be the height of the projection "
-                             f"centre above the station mark, 0 to 10 m; got {h}",
-                             "instrument_height_m", "alignment", j)
-        if not -2000.0 <= dh <= 2000.0 or h + dh / 1000.0 < 0.0:
-            raise meta.error(f"instrument_height_change_mm {dh} would put the current "
-                             f"projection centre {h + dh / 1000.0:.3f} m above the mark: "
-                             "expected a change of at most 2 m that keeps it above the mark",
-                             "instrument_height_change_mm", "alignment", j)
-        if not abs(df) <= 0.01 * f:
-            raise meta.error(f"focal_length_change_mm {df} is more than 1 % of the focal "
-                             f"length {f} mm: a change of f between series is a fraction of a "
-                             "millimetre", "focal_length_change_mm", "alignment", j)
-        alignments.append(Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df))
-    al_index = {a.id: j for j, a in enumerate(alignments)}
-    for aid, where in groups(bm.alignment):
+        al = _alignment(meta, a, j, al_index, prof_ids, bindex, bt, f)
+        al_index[al.id] = j
+        alignments.append(al)
+    uniq, codes = _factorize(bm.alignment)
+    first = first_rows(codes, len(uniq))
+    for u, aid in enumerate(uniq):
         if aid and aid not in al_index:
             raise bt.error(f"alignment '{aid}' is not declared in the survey's "
-                           f"[[alignment]] list ({', '.join(al_index)})", where[0], "alignment")
+                           f"[[alignment]] list ({', '.join(al_index)})", int(first[u]),
+                           "alignment")
+    acode = np.array([al_index.get(a, -1) for a in uniq], dtype=np.int64)[codes] \
+        if len(codes) else np.zeros(0, np.int64)
     for j, a in enumerate(alignments):
         for c in a.controls:
-            if bm.alignment[bindex[c]] != a.id:
+            if acode[bindex[c]] != j:
                 raise bt.error(f"control '{c}' of alignment {a.id} must be photographed "
                                f"in it: expected '{a.id}' in its alignment column",
                                bindex[c], "alignment")
+    return alignments, acode
 
-    # ---- alignment points ------------------------------------------------
-    ap_a, ap_b, ap_r = [], [], []
-    # benchmarks grouped by their alignment column, once
-    b_order = np.argsort(bm.alignment.astype(str), kind="stable")
-    b_sorted = bm.alignment[b_order].astype(str)
-    for j, a in enumerate(alignments):
-        ap_a.append([j]); ap_b.append([bindex[a.target]]); ap_r.append([ROLE_TARGET])
-        cb = [bindex[c] for c in a.controls]
-        ap_a.append([j] * len(cb)); ap_b.append(cb); ap_r.append([ROLE_CONTROL] * len(cb))
-        lo, hi = np.searchsorted(b_sorted, a.id, "left"), np.searchsorted(b_sorted, a.id, "right")
-        mine = np.sort(b_order[lo:hi])
-        mine = mine[~np.isin(mine, cb)]
-        for special in (a.station, a.target):
-            hit = np.flatnonzero(mine == bindex[special])
-            if hit.size:
-                raise bt.error(f"'{special}' is the station or target of {a.id}; leave "
-                               "its alignment column empty", int(mine[hit[0]]), "alignment")
-        ap_a.append(np.full(mine.size, j)); ap_b.append(mine)
-        ap_r.append(np.full(mine.size, ROLE_BENCHMARK))
-    ap_a, ap_b, ap_r = (np.concatenate([np.asarray(x, dtype=np.int64) for x in v])
-                        if v else np.zeros(0, np.int64) for v in (ap_a, ap_b, ap_r))
 
-    # ---- geodetic --------------------------------------------------------
-    gt = tables["geodetic"]
-    gt.require("id", "dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm")
+def _alignment(meta, a, j, al_index, prof_ids, bindex, bt, f):
+    """The ``j``-th ``[[alignment]]`` table, checked, as an :class:`Alignment`."""
+    aid = get_value(meta, a, "id", str, "alignment", j)
+    if aid in al_index:
+        raise meta.error(f"duplicate alignment id '{aid}'", "id", "alignment", j)
+    prof = get_value(meta, a, "profile", str, "alignment", j)
+    if prof not in prof_ids:
+        raise meta.error(f"unknown profile '{prof}'", "profile", "alignment", j)
+    st = get_value(meta, a, "station", str, "alignment", j)
+    tg = get_value(meta, a, "target", str, "alignment", j)
+    for key, v in (("station", st), ("target", tg)):
+        if v not in bindex:
+            raise meta.error(f"{key} '{v}' is not in {bt.name}", key, "alignment", j)
+    if st == tg:
+        raise meta.error(f"station and target are both '{st}': an alignment needs two "
+                         "different benchmarks", "target", "alignment", j)
+    ctl = get_value(meta, a, "controls", list, "alignment", j, default=[], required=False)
+    for c in ctl:
+        if c not in bindex:
+            raise meta.error(f"control '{c}' is not in {bt.name}", "controls",
+                             "alignment", j)
+        if c in (st, tg):
+            raise meta.error(f"control '{c}' is the station or the target of the "
+                             "alignment", "controls", "alignment", j)
+    if len(set(ctl)) != len(ctl):
+        raise meta.error("a control is listed twice", "controls", "alignment", j)
+    h = get_value(meta, a, "instrument_height_m", float, "alignment", j)
+    dh = get_value(meta, a, "instrument_height_change_mm", float, "alignment", j, default=0.0)
+    df = get_value(meta, a, "focal_length_change_mm", float, "alignment", j, default=0.0,
+                   required=False)
+    if not 0.0 <= h <= 10.0:
+        raise meta.error(f"instrument_height_m must be the height of the projection "
+                         f"centre above the station mark, 0 to 10 m; got {h}",
+                         "instrument_height_m", "alignment", j)
+    if not -2000.0 <= dh <= 2000.0 or h + dh / 1000.0 < 0.0:
+        raise meta.error(f"instrument_height_change_mm {dh} would put the current "
+                         f"projection centre {h + dh / 1000.0:.3f} m above the mark: "
+                         "expected a change of at most 2 m that keeps it above the mark",
+                         "instrument_height_change_mm", "alignment", j)
+    if not abs(df) <= 0.01 * f:
+        raise meta.error(f"focal_length_change_mm {df} is more than 1 % of the focal "
+                         f"length {f} mm: a change of f between series is a fraction of a "
+                         "millimetre", "focal_length_change_mm", "alignment", j)
+    return Alignment(aid, prof, st, tg, tuple(ctl), h, dh, df)
+
+
+def _alignment_points(alignments, bm, bindex, bt, acode):
+    """(alignment, benchmark, role) of every alignment point: per alignment its
+    target, its controls in their listed order, then its photographed benchmarks
+    in table order.  A station or target may not be photographed in its own
+    alignment."""
+    A = len(alignments)
+    station = np.array([bindex[a.station] for a in alignments], dtype=np.int64)
+    target = np.array([bindex[a.target] for a in alignments], dtype=np.int64)
+    own_s = acode[station] == np.arange(A) if A else np.zeros(0, bool)
+    own_t = acode[target] == np.arange(A) if A else np.zeros(0, bool)
+    bad = np.flatnonzero(own_s | own_t)
+    if bad.size:
+        j = int(bad[0])
+        special = alignments[j].station if own_s[j] else alignments[j].target
+        raise bt.error(f"'{special}' is the station or target of {alignments[j].id}; leave "
+                       "its alignment column empty", bindex[special], "alignment")
+    n_ctl = np.array([len(a.controls) for a in alignments], dtype=np.int64)
+    ctl_b = np.array([bindex[c] for a in alignments for c in a.controls], dtype=np.int64)
+    ctl_a = np.repeat(np.arange(A, dtype=np.int64), n_ctl)
+    is_ctl = np.zeros(len(bm), dtype=bool)
+    is_ctl[ctl_b] = True
+    ph = np.flatnonzero((acode >= 0) & ~is_ctl)
+    ph = ph[np.argsort(acode[ph], kind="stable")]
+    a_all = np.concatenate([np.arange(A, dtype=np.int64), ctl_a, acode[ph]])
+    b_all = np.concatenate([target, ctl_b, ph])
+    r_all = np.concatenate([np.full(A, ROLE_TARGET), np.full(len(ctl_b), ROLE_CONTROL),
+                            np.full(len(ph), ROLE_BENCHMARK)]).astype(np.int64)
+    order = np.argsort(a_all, kind="stable")   # by alignment; sections stay in order
+    return a_all[order], b_all[order], r_all[order]
+
+
+# ---- geodetic shifts and taping ---------------------------------------------------------
+
+GEODETIC_COLUMNS = ("id", "dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm")
+
+
+def _geodetic(meta, gt, alignments, bindex, bt):
+    """The geodetic shifts: one row per benchmark at most; every station, target and
+    control has one."""
+    gt.require(*GEODETIC_COLUMNS)
     g_ids = gt.strings("id")
     g_b = _lookup(gt, g_ids, bindex, bt.name)
     _no_dupes(gt, g_ids)
@@ -252,7 +356,7 @@ def build_survey(data, tables, source="", meta=None):
         bad = np.flatnonzero(arr < 0)
         if bad.size:
             raise gt.error("a standard error cannot be negative", bad[0], col)
-    have_geo = set(g_ids)
+    have_geo = set(g_ids.tolist())
     for j, a in enumerate(alignments):
         for key, v in (("station", a.station), ("target", a.target)):
             if v not in have_geo:
@@ -262,17 +366,12 @@ def build_survey(data, tables, source="", meta=None):
             if c not in have_geo:
                 raise meta.error(f"control '{c}' of {a.id} has no shift in {gt.name}",
                                  "controls", "alignment", j)
+    return geo
 
-    if not alignments:
-        e = np.zeros(0, dtype=np.int64)
-        z = np.zeros(0)
-        empty_p = Pointings(e, e, np.zeros(0, bool), z, z, z, z, e)
-        return Survey(name, crs, epochs, f, tuple(profiles), (), bm, geo, Taping(e, z, z),
-                      empty_p, tol, method, (), e, e, e, source=str(source),
-                      table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
 
-    # ---- taping ----------------------------------------------------------
-    tt = tables["taping"]
+def _taping(tt, bm, bindex, bt, ap):
+    """The taped along-line shifts: one row per benchmark at most; every
+    photographed benchmark (not the controls) has one."""
     tt.require("id", "d_along_mm")
     t_ids = tt.strings("id")
     t_b = _lookup(tt, t_ids, bindex, bt.name)
@@ -282,15 +381,25 @@ def build_survey(data, tables, source="", meta=None):
     bad = np.flatnonzero(tap.m_along < 0)
     if bad.size:
         raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
-    tapped = np.zeros(len(ids), dtype=bool)
+    tapped = np.zeros(len(bm), dtype=bool)
     tapped[t_b] = True
+    ap_b, ap_r = ap[1], ap[2]
     untaped = ap_b[(ap_r == ROLE_BENCHMARK) & ~tapped[ap_b]]
     if untaped.size:
         b = int(untaped[0])
-        raise bt.error(f"benchmark '{ids[b]}' has no along-line shift in {tt.name}", b, "id")
+        raise bt.error(f"benchmark '{bm.id[b]}' has no along-line shift in {tt.name}", b,
+                       "id")
+    return tap
 
-    # ---- parallaxes ------------------------------------------------------
-    pt = tables["parallaxes"]
+
+# ---- the stereocomparator record --------------------------------------------------------
+
+PASSES = {"F": True, "B": False, "f": True, "b": False}
+
+
+def _pointings(meta, pt, alignments, bm, bindex, bt, ap):
+    """The parallaxes table as :class:`Pointings`, and per alignment its sorted
+    plate numbers."""
     pt.require("alignment", "plate", "id", "pass", "px_mm", "pz_mm")
     # codes of the few distinct values (a bulk-read table has them already)
     p_al = pt.factorized("alignment")
@@ -300,83 +409,146 @@ def build_survey(data, tables, source="", meta=None):
     px, pz = pt.floats("px_mm"), pt.floats("pz_mm")
     x = pt.floats("x_mm", required=False, allow_empty=True)
     z = pt.floats("z_mm", required=False, allow_empty=True)
-    n = len(pt)
-    a_code = np.empty(n, dtype=np.int64)
-    g_code = np.empty(n, dtype=np.int64)
-    # codes by dictionary look-up over the distinct values only
-    for val, where in groups_of(*p_al):
-        if val not in al_index:
-            raise pt.error(f"unknown alignment '{val}' (declared: {', '.join(al_index)})",
-                           where[0], "alignment")
-        a_code[where] = al_index[val]
-    upass = {"F": True, "B": False, "f": True, "b": False}
-    fwd = np.empty(n, dtype=bool)
-    for val, where in groups_of(*p_pass):
-        if val not in upass:
-            raise pt.error(f"pass must be F (forward) or B (backward), got {val!r}",
-                           where[0], "pass")
-        fwd[where] = upass[val]
-    # (alignment, benchmark) of each pointing -> its alignment point, by codes
-    b_of = np.empty(len(id_uniq), dtype=np.int64)
-    for u, bid in enumerate(id_uniq):
-        b = bindex.get(bid)
-        if b is None:
-            raise pt.error(f"benchmark '{bid}' is not in {bt.name}",
-                           int(np.argmax(id_code == u)), "id")
-        b_of[u] = b
-    nb = len(ids)
+    al_index = {a.id: j for j, a in enumerate(alignments)}
+    a_code = _codes_in(pt, p_al, al_index, "alignment", lambda v: (
+        f"unknown alignment '{v}' (declared: {', '.join(al_index)})"))
+    fwd = _codes_in(pt, p_pass, PASSES, "pass", lambda v: (
+        f"pass must be F (forward) or B (backward), got {v!r}")).astype(bool)
+    b_of = lookup_codes(id_uniq, bindex)
+    if (b_of < 0).any():
+        u = int(np.argmax(b_of < 0))
+        raise pt.error(f"benchmark '{id_uniq[u]}' is not in {bt.name}",
+                       int(np.argmax(id_code == u)), "id")
+    g_code = _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_of[id_code],
+                                 len(bm), ap)
+    k_code, plates = _plate_indices(meta, pt, alignments, bm, bt, ap, a_code, g_code, plate)
+    P = max(len(p) for p in plates)
+    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers,
+                    (g_code * P + k_code) * 2 + (~fwd))
+    return poi, plates
+
+
+def _codes_in(table, factorized, index, column, message):
+    """The value of ``index`` for every row of a factorized column; the message
+    of the first value not in it, at its first row."""
+    uniq, codes = factorized
+    out = np.empty(len(uniq), dtype=np.int64)
+    for u, v in enumerate(uniq):
+        if v not in index:
+            raise table.error(message(v), int(first_rows(codes, len(uniq))[u]), column)
+        out[u] = index[v]
+    return out[codes]
+
+
+def _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_row, nb, ap):
+    """The alignment point of every pointing, by its (alignment, benchmark) pair."""
+    ap_a, ap_b = ap[0], ap[1]
     g_key = ap_a * nb + ap_b
     g_sort = np.argsort(g_key, kind="stable")
-    key = a_code * nb + b_of[id_code]
-    pos = np.minimum(np.searchsorted(g_key[g_sort], key), max(len(g_key) - 1, 0))
-    found = g_key[g_sort][pos] == key if len(g_key) else np.zeros(n, bool)
+    sorted_key = g_key[g_sort]
+    key = a_code * nb + b_row
+    pos = np.minimum(np.searchsorted(sorted_key, key), max(len(g_key) - 1, 0))
+    found = sorted_key[pos] == key if len(g_key) else np.zeros(len(key), bool)
     if not found.all():
         i = int(np.argmin(found))
         aid, bid = alignments[a_code[i]].id, id_uniq[id_code[i]]
         raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
                        f"benchmark of {aid} (station {alignments[a_code[i]].station} is not "
                        "pointed)", i, "id")
-    g_code[:] = g_sort[pos]
-    plates = []
-    k_code = np.empty(n, dtype=np.int64)
-    for j, a in enumerate(alignments):
-        sel = np.flatnonzero(a_code == j)
-        pn, inv = np.unique(plate[sel], return_inverse=True)
-        k_code[sel] = inv
-        if len(pn) < 2:
-            raise meta.error(f"alignment {a.id} has {len(pn)} plate(s) in {pt.name}: at least "
-                             "two are needed for the precision of the plate mean", "id",
-                             "alignment", j)
-        plates.append(pn)
-        # every plate has the target; every point of the alignment has pointings
-        gs = np.flatnonzero(ap_a == j)
-        seen_gk = np.zeros((len(gs), len(pn)), dtype=bool)
-        local = np.searchsorted(gs, g_code[sel])
-        seen_gk[local, inv] = True
-        miss_o = np.flatnonzero(~seen_gk[0])
-        if miss_o.size:
-            first = sel[inv == miss_o[0]][0]
-            raise pt.error(f"plate {pn[miss_o[0]]} of {a.id} has no pointing on the target "
-                           f"'{a.target}' (the origin of image coordinates)", first, "id")
-        for li in np.flatnonzero(~seen_gk.any(axis=1)):
-            b = ap_b[gs[li]]
-            what = "control" if ap_r[gs[li]] == ROLE_CONTROL else "benchmark"
-            raise bt.error(f"{what} '{ids[b]}' is photographed in {a.id} but has no pointings "
-                           f"in {pt.name}", b, "alignment")
-    P = max(len(p) for p in plates)
-    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers,
-                    (g_code * P + k_code) * 2 + (~fwd))
-    return Survey(name, crs, epochs, f, tuple(profiles), tuple(alignments), bm, geo, tap, poi,
-                  tol, method, tuple(plates), ap_a, ap_b, ap_r, source=str(source),
-                  table_names={k: t.name for k, t in tables.items()}, options=dict(opts))
+    return g_sort[pos]
+
+
+def _plate_indices(meta, pt, alignments, bm, bt, ap, a_code, g_code, plate):
+    """The plate index of every pointing within its alignment, and per alignment the
+    sorted plate numbers.  Every alignment has two plates or more, its target on
+    every plate, and pointings of each of its points."""
+    A, G = len(alignments), len(ap[0])
+    k_code, pair_a, pair_plate = _plate_pairs(a_code, plate, A)
+    n_plates = np.bincount(pair_a, minlength=A)
+    first_pair = np.concatenate(([0], np.cumsum(n_plates)[:-1]))
+    plates = np.split(pair_plate, np.cumsum(n_plates)[:-1]) if A else []
+    # the target on every plate: pairs (alignment, plate) seen with the target
+    is_target = ap[2][g_code] == ROLE_TARGET
+    pair_of_row = first_pair[a_code] + k_code
+    target_seen = np.bincount(pair_of_row[is_target], minlength=len(pair_a)) > 0
+    no_target = np.flatnonzero(~target_seen)
+    # every alignment point pointed
+    pointed = np.bincount(g_code, minlength=G) > 0
+    unpointed = np.flatnonzero(~pointed)
+    fail = np.full(A, 3)            # 0: plates, 1: target, 2: a point without pointings
+    np.minimum.at(fail, ap[0][unpointed], 2)
+    np.minimum.at(fail, pair_a[no_target], 1)
+    fail[n_plates < 2] = 0
+    bad = np.flatnonzero(fail < 3)
+    if bad.size:
+        j = int(bad[0])
+        _plate_error(meta, pt, bt, bm, ap, alignments, j, int(fail[j]), plates, n_plates,
+                     first_pair, no_target, unpointed, a_code, k_code)
+    return k_code, plates
+
+
+def _plate_error(meta, pt, bt, bm, ap, alignments, j, kind, plates, n_plates, first_pair,
+                 no_target, unpointed, a_code, k_code):
+    """The message of the first plate check that alignment ``j`` fails."""
+    a = alignments[j]
+    if kind == 0:
+        raise meta.error(f"alignment {a.id} has {n_plates[j]} plate(s) in {pt.name}: at least "
+                         "two are needed for the precision of the plate mean", "id",
+                         "alignment", j)
+    if kind == 1:
+        k = int(no_target[np.searchsorted(no_target, first_pair[j])] - first_pair[j])
+        first = int(np.flatnonzero((a_code == j) & (k_code == k))[0])
+        raise pt.error(f"plate {plates[j][k]} of {a.id} has no pointing on the target "
+                       f"'{a.target}' (the origin of image coordinates)", first, "id")
+    g = int(unpointed[np.searchsorted(ap[0][unpointed], j)])
+    b = int(ap[1][g])
+    what = "control" if ap[2][g] == ROLE_CONTROL else "benchmark"
+    raise bt.error(f"{what} '{bm.id[b]}' is photographed in {a.id} but has no pointings "
+                   f"in {pt.name}", b, "alignment")
+
+
+def _plate_pairs(a_code, plate, A):
+    """Distinct (alignment, plate) pairs sorted, the plate index of every row within
+    its alignment: (k per row, alignment per pair, plate number per pair)."""
+    if not len(plate):
+        e = np.zeros(0, dtype=np.int64)
+        return e, e, e
+    lo, hi = int(plate.min()), int(plate.max())
+    span = hi - lo + 1
+    if A * span <= 4 * len(plate) + 1024:      # a table of pairs: no sort
+        key = a_code * span + (plate - lo)
+        seen = np.bincount(key, minlength=A * span) > 0
+        pairs = np.flatnonzero(seen)
+        rank = np.cumsum(seen) - 1             # pair number of each present key
+        pair_of_row = rank[key]
+    else:
+        key = np.stack([a_code, plate], axis=1)
+        pairs_ap, pair_of_row = np.unique(key, axis=0, return_inverse=True)
+        pair_of_row = pair_of_row.ravel()
+        pairs = None
+    if pairs is not None:
+        pair_a, pair_plate = pairs // span, pairs % span + lo
+    else:
+        pair_a, pair_plate = pairs_ap[:, 0], pairs_ap[:, 1]
+    first_pair = np.searchsorted(pair_a, np.arange(A))
+    k_code = pair_of_row - first_pair[a_code]
+    return k_code, pair_a.astype(np.int64), pair_plate.astype(np.int64)
+
+
+# ---- helpers ----------------------------------------------------------------------------
+
+def _factorize(values):
+    """(distinct values in order of first appearance, code per row) of a str array."""
+    from .tables import factorize
+    return factorize(values)
 
 
 def _lookup(table, ids, bindex, bname):
-    out = np.empty(len(ids), dtype=np.int64)
-    for i, v in enumerate(ids):
-        if v not in bindex:
-            raise table.error(f"benchmark '{v}' is not in {bname}", i, "id")
-        out[i] = bindex[v]
+    """The benchmark row of every id; the message of the first unknown one."""
+    out = lookup_codes(ids, bindex)
+    if (out < 0).any():
+        i = int(np.argmax(out < 0))
+        raise table.error(f"benchmark '{ids[i]}' is not in {bname}", i, "id")
     return out
 
 
@@ -386,10 +558,9 @@ def _no_dupes(table, ids, what="duplicate row for benchmark"):
     seen = dict(zip(values, range(len(values))))   # the last index of each id
     if len(seen) == len(values):
         return seen
-    seen = {}
-    for i, v in enumerate(values):
-        if v in seen:
-            raise table.error(f"{what} '{v}' (first at row "
-                              f"{table.row_numbers[seen[v]]})", i, "id")
-        seen[v] = i
-    return seen
+    uniq, codes = _factorize(values)
+    first = first_rows(codes, len(uniq))
+    i = int(np.argmax(first[codes] != np.arange(len(codes))))   # the first repeat
+    v = values[i]
+    raise table.error(f"{what} '{v}' (first at row "
+                      f"{table.row_numbers[first[codes[i]]]})", i, "id")

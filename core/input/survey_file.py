@@ -102,12 +102,76 @@ def load_toml(path):
         raise SurveyError("expected a survey .toml file, got a folder", path) from None
     try:
         text = raw.decode("utf-8")
-        return tomllib.loads(text), text
+        data = plain_toml(text)
+        return (tomllib.loads(text) if data is None else data), text
     except UnicodeDecodeError as e:
         raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
         raise SurveyError(f"not valid TOML: {e}", name, int(m.group(1)) if m else None) from None
+
+
+_KEY = r"[A-Za-z0-9_-]+"
+_STR = r"""(?:"[^"\\\x00-\x08\x0a-\x1f\x7f]*"|'[^'\x00-\x08\x0a-\x1f\x7f]*')"""
+_CHARS = r"[^\x00-\x08\x0a-\x1f\x7f]"
+_LINES = re.compile(rf"""^[ \t]*(?:
+      \[\[[ \t]*({_KEY})[ \t]*\]\]
+    | \[[ \t]*({_KEY})[ \t]*\]
+    | ({_KEY})[ \t]*=[ \t]*(?:
+          ({_STR})
+        | ([+-]?(?:0|[1-9][0-9]*)(?:\.[0-9]+(?:[eE][+-]?[0-9]+)?|[eE][+-]?[0-9]+))
+        | ([+-]?(?:0|[1-9][0-9]*))
+        | (true|false)
+        | (\[[^\]\n]*\])
+      )
+    )?[ \t]*(?:\#{_CHARS}*)?\r?$""", re.X | re.M)
+_ARRAY = re.compile(rf"\[[ \t]*(?:{_STR}(?:[ \t]*,[ \t]*{_STR})*[ \t]*,?)?[ \t]*\]")
+_ITEM = re.compile(_STR)
+
+
+def plain_toml(text):
+    """``tomllib.loads(text)`` for the plain TOML of survey files, read by one
+    regular expression (tomllib takes seconds on a survey of ten thousand
+    profiles); None for any text beyond that subset, which tomllib then reads
+    (and judges).
+
+    The subset: ``[table]`` and ``[[array of tables]]`` headers and ``key = value``
+    lines with bare keys, where a value is a string without escapes, a decimal
+    integer or float, a boolean, or a one-line array of such strings; comments;
+    each table and key defined once.
+    """
+    lines = _LINES.findall(text)
+    if len(lines) != text.count("\n") + 1 or "\r" in text.replace("\r\n", "\n"):
+        return None                       # a line beyond the subset
+    root, arrays = {}, set()
+    current = root
+    for aot, table, key, string, real, integer, boolean, array in lines:
+        if key:
+            if key in current:
+                return None
+            if string:
+                current[key] = string[1:-1]
+            elif real:
+                current[key] = float(real)
+            elif integer:
+                current[key] = int(integer)
+            elif boolean:
+                current[key] = boolean == "true"
+            elif _ARRAY.fullmatch(array):
+                current[key] = [s[1:-1] for s in _ITEM.findall(array)]
+            else:
+                return None
+        elif aot:
+            if aot in root and aot not in arrays:
+                return None
+            arrays.add(aot)
+            current = {}
+            root.setdefault(aot, []).append(current)
+        elif table:
+            if table in root:
+                return None
+            current = root[table] = {}
+    return root
 
 
 def iso_date(meta, d, key):

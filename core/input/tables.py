@@ -9,13 +9,16 @@ naming the table, the row and the column.
 """
 
 import csv
+import itertools
 import math
+import warnings
 
 import numpy as np
 
 from .errors import SurveyError
 
-__all__ = ["RawTable", "TextCodes", "factorize", "groups", "groups_of", "read_csv_table"]
+__all__ = ["RawTable", "TextCodes", "factorize", "groups", "groups_of", "first_rows",
+           "lookup_codes", "read_csv_table"]
 
 
 def factorize(values):
@@ -30,6 +33,39 @@ def factorize(values):
     index = {v: i for i, v in enumerate(uniq)}
     codes = np.fromiter(map(index.__getitem__, values), dtype=np.int64, count=len(values))
     return uniq, codes
+
+
+def first_rows(codes, n, any_order=False):
+    """Index of the first occurrence of each code ``0 .. n-1`` (len(codes) where
+    absent).  Codes from :func:`factorize` come in order of first appearance, which
+    needs no sort; ``any_order`` takes any codes.
+
+    >>> first_rows(np.array([0, 0, 1, 0, 2]), 3).tolist()
+    [0, 2, 4]
+    """
+    codes = np.asarray(codes, dtype=np.int64)
+    out = np.full(n, len(codes), dtype=np.int64)
+    if not len(codes):
+        return out
+    if any_order:
+        u, i = np.unique(codes, return_index=True)
+        out[u] = i
+        return out
+    running = np.maximum.accumulate(codes)
+    new = np.flatnonzero(np.concatenate(([True], running[1:] > running[:-1])))
+    out[codes[new]] = new
+    return out
+
+
+def lookup_codes(values, index):
+    """``index[v]`` for every value (an int64 array), -1 where ``v`` is not in it.
+
+    >>> lookup_codes(["b", "x", "a"], {"a": 0, "b": 1}).tolist()
+    [1, -1, 0]
+    """
+    values = values.tolist() if isinstance(values, np.ndarray) else values
+    return np.fromiter(map(index.get, values, itertools.repeat(-1, len(values))),
+                       dtype=np.int64, count=len(values))
 
 
 def groups(values):
@@ -303,9 +339,16 @@ class RawTable:
                 self.require(column)
             return np.full(self._n, np.nan)
         a = self._arrays.get(self._index[column])
-        if a is not None and not np.ma.getmaskarray(a).any():
+        if a is not None:
             out = np.ma.getdata(a).astype(np.float64)   # a copy: the table stays as read
-            if np.isfinite(out).all():
+            empty = np.ma.getmaskarray(a)
+            if np.isfinite(out[~empty]).all():   # finite numbers and empty cells only
+                if not empty.any():
+                    return out
+                if not allow_empty:
+                    raise self.error("expected a number, found an empty cell",
+                                     int(np.argmax(empty)), column)
+                out[empty] = np.nan
                 return out
         vals = self.raw(column)
         try:  # fast path: a clean column converts in one call
@@ -344,9 +387,36 @@ class RawTable:
                 if c not in known and c}
 
 
-def read_csv_table(path, name=None):
-    """Read a UTF-8, comma-separated CSV with a header row into a RawTable."""
+def read_csv_table(path, name=None, numbers=()):
+    """Read a UTF-8, comma-separated CSV with a header row into a RawTable.
+
+    Parameters
+    ----------
+    path : str or path-like
+    name : str, optional
+        The table's name in messages (default: ``path``).
+    numbers : iterable of str
+        Columns the caller will read as numbers: the fast route parses them
+        once, in C (:func:`numpy.loadtxt`), and keeps their text only for
+        messages.
+
+    The fast route reads the file in blocks with numpy's C parser.  Wherever it
+    cannot be sure to give what the careful reader (the :mod:`csv` module, cell
+    by cell) gives -- quotes, NUL bytes, lone carriage returns, blank or short
+    rows, a cell that does not parse as it should, a non-finite number, text
+    that is not UTF-8 -- it gives up and the careful reader reads the file, so
+    the table, its row numbers and every message are the same either way.
+    """
     name = name or str(path)
+    try:
+        table = _read_fast(path, name, set(numbers))
+    except (OSError, ValueError, UnicodeError, csv.Error):
+        table = None
+    return table if table is not None else _read_careful(path, name)
+
+
+def _read_careful(path, name):
+    """The careful reader: the csv module, cell by cell, with its messages."""
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
             reader = csv.reader(fh)
@@ -370,3 +440,206 @@ def read_csv_table(path, name=None):
     except csv.Error as e:
         raise SurveyError(f"malformed CSV ({e})", name) from None
     return RawTable(name, header, rows, numbers)
+
+
+# ---- the fast route ------------------------------------------------------------------
+
+_ROWS = 1 << 18           # rows parsed at a time
+_SAMPLE = 1 << 16         # bytes of the first rows that set the text widths
+_SCAN = 1 << 24           # bytes scanned at a time
+
+
+class _CsvTable(RawTable):
+    """A table read by the fast route: numbers as float arrays, text as codes.
+
+    The text of a number column (``raw``, ``strings``, ``rows``, the cell
+    quoted in a message) comes from the careful reader, read on first need.
+    """
+
+    def _cells(self, j):
+        if self._columns[j] is None and j in self._arrays:
+            careful = self.__dict__.get("_careful")
+            if careful is None:
+                careful = self._careful = _read_careful(self._path, self.name)
+            self._columns[j] = [r[j] if j < len(r) else None for r in careful.rows]
+        return super()._cells(j)
+
+
+class _GiveUp(Exception):
+    """The fast route cannot be sure: the careful reader reads the file."""
+
+
+def _read_fast(path, name, numbers):
+    """The table by numpy's C parser, or None where only the careful reader can say."""
+    with open(path, "rb") as fh:
+        head = fh.readline()
+        sample = fh.read(_SAMPLE)
+    header = _header(head)
+    if header is None:
+        return None
+    try:
+        n = _data_lines(path, len(head))
+        kinds, widths = _column_plan(header, numbers, sample)
+        for _ in range(4):
+            try:
+                columns = _parse(path, n, kinds, widths)
+            except ValueError:        # loadtxt: a cell that is not a number, a short row
+                if "f" not in kinds:
+                    return None
+                # maybe an empty number cell beyond the first rows: read the number
+                # columns as text, then convert them
+                kinds = ["e" if k == "f" else k for k in kinds]
+                continue
+            if columns is not None:
+                break
+            widths = [4 * w for w in widths]   # a text field was cut: wider
+        else:
+            return None
+    except _GiveUp:
+        return None
+    table = _CsvTable.from_columns(name, list(zip(header, columns)), np.arange(2, n + 2))
+    table._path = path
+    return table if _no_blank_rows(table, kinds, n) else None
+
+
+def _header(line):
+    """The header row (the careful reader's), or None where the fast route stops."""
+    if not line.strip():
+        return None
+    text = line.decode("utf-8-sig")
+    if "\0" in text or ("\r" in text and not text.endswith("\r\n")):
+        return None
+    rows = list(csv.reader([text.rstrip("\r\n")]))
+    return rows[0] if len(rows) == 1 and rows[0] else None
+
+
+def _data_lines(path, start):
+    """Lines after the header up to the last one that is not blank, checked for
+    what the C parser reads otherwise than the csv module: quotes, NUL bytes and
+    carriage returns that do not end a line."""
+    lines, tail = 0, b""
+    with open(path, "rb") as fh:
+        fh.seek(start)
+        while True:
+            block = fh.read(_SCAN)
+            if not block:
+                break
+            if block.endswith(b"\r"):
+                block += fh.read(1)          # keep a CR LF in one block
+            if b'"' in block or b"\0" in block:
+                raise _GiveUp
+            if b"\r" in block and block.count(b"\r") != block.count(b"\r\n"):
+                raise _GiveUp
+            lines += block.count(b"\n")
+            tail = (tail + block)[-_SAMPLE:]
+    body = tail.rstrip()
+    if not body:
+        if len(tail) == _SAMPLE:
+            raise _GiveUp
+        return 0
+    # trailing blank lines are skipped by both readers and shift no row number
+    blank_tail = tail[len(body):].count(b"\n")
+    return lines - blank_tail + 1
+
+
+def _column_plan(header, numbers, sample):
+    """Per column: "f" (a number column, parsed in C), "e" (a number column with
+    empty cells in the first rows: read as text, then converted), or "s" (text);
+    and the byte width of the text fields (from the first rows, with room)."""
+    cut = sample.rfind(b"\n")
+    lines = sample[:cut].decode("utf-8", "replace").split("\n") if cut > 0 else []
+    m = len(header)
+    longest = [0] * m
+    empty = [False] * m
+    for row in csv.reader(lines):
+        for j, c in enumerate(row[:m]):
+            longest[j] = max(longest[j], len(c.encode("utf-8", "replace")))
+            empty[j] = empty[j] or not c.strip()
+    kinds = [("e" if empty[j] else "f") if h.strip() in numbers else "s"
+             for j, h in enumerate(header)]
+    widths = [8 * ((w + w // 2 + 8) // 8) for w in longest]   # a spare byte at least
+    return kinds, widths
+
+
+def _parse(path, n, kinds, widths):
+    """The ``n`` data rows of ``path``, ``_ROWS`` at a time: whole columns (float
+    arrays, masked where a number column has empty cells; TextCodes), or None
+    when a text field may have been cut at its width."""
+    dtype = np.dtype([(f"c{j}", "f8" if k == "f" else f"S{w}")
+                      for j, (k, w) in enumerate(zip(kinds, widths))])
+    numbers = {j: np.empty(n) for j, k in enumerate(kinds) if k == "f"}
+    runs = {j: [] for j, k in enumerate(kinds) if k != "f"}
+    done = 0
+    with open(path, encoding="latin-1", newline=None) as fh:   # bytes as they are
+        fh.readline()
+        while done < n:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                arr = np.loadtxt(fh, delimiter=",", dtype=dtype, comments=None, ndmin=1,
+                                 max_rows=min(_ROWS, n - done))
+            if not len(arr):
+                raise _GiveUp
+            for j, out in numbers.items():
+                out[done:done + len(arr)] = arr[f"c{j}"]
+            for j, acc in runs.items():
+                heads = _run_heads(arr[f"c{j}"])
+                if heads is None:
+                    return None
+                acc.append(heads)
+            done += len(arr)
+    columns = []
+    for j, k in enumerate(kinds):
+        if k == "f":
+            if not np.isfinite(numbers[j]).all():
+                raise _GiveUp          # the careful reader names the cell
+            columns.append(numbers[j])
+        else:
+            columns.append(_text_column(runs[j], k == "e", n))
+    return columns
+
+
+def _run_heads(c):
+    """(first value of each run of equal values, run lengths) of a text field;
+    None when a value fills the field (it may have been cut)."""
+    w = c.dtype.itemsize
+    words = np.ascontiguousarray(c).view(np.uint64).reshape(len(c), w // 8)
+    change = (words[1:] != words[:-1]).any(axis=1)
+    starts = np.flatnonzero(np.concatenate(([True], change)))
+    heads = c[starts]
+    if heads.view(np.uint8).reshape(-1, w)[:, -1].any():
+        return None
+    return heads, np.diff(np.append(starts, len(c)))
+
+
+def _text_column(runs, number, n):
+    """TextCodes of a text column from its runs; a number column with empty cells
+    (``number``) as floats, masked where empty."""
+    heads = np.concatenate([h for h, _ in runs]) if runs else np.zeros(0, "S8")
+    lens = np.concatenate([r for _, r in runs]) if runs else np.zeros(0, np.int64)
+    uniq, inv = np.unique(heads, return_inverse=True)
+    codes = np.repeat(inv.ravel(), lens)
+    labels = [b.decode("utf-8") for b in uniq.tolist()]
+    if not number:
+        return TextCodes(codes, labels)
+    empty = np.array([not s.strip() for s in labels], dtype=bool)
+    values = np.full(len(uniq), np.nan)
+    if (~empty).any():
+        values[~empty] = uniq[~empty].astype(np.float64)   # Python's float() of each
+    if not np.isfinite(values[~empty]).all():
+        raise _GiveUp
+    return np.ma.masked_array(values[codes], mask=empty[codes])
+
+
+def _no_blank_rows(table, kinds, n):
+    """A row whose cells are all blank is skipped by the careful reader: a table of
+    text columns only must have none (a number column cannot be blank here)."""
+    if n == 0 or "f" in kinds:
+        return True
+    blank = np.ones(n, dtype=bool)
+    for j, k in enumerate(kinds):
+        if k == "e":
+            blank &= np.ma.getmaskarray(table._arrays[j])
+        else:
+            t = table._texts[j]
+            blank &= np.array([not s.strip() for s in t.labels], dtype=bool)[t.codes]
+    return not blank.any()

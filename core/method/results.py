@@ -7,15 +7,13 @@ precision and end points; per profile its common line.  Writers (CSV here,
 layers in :mod:`.layers`) only read it.
 """
 
-import csv
-import io
-import math
-
 import numpy as np
 
 from . import frames
 from .geometry import Geometry
+from .table_text import csv_text
 from ..input.model import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
+from ..input.tables import lookup_codes
 
 __all__ = ["Results", "RESULT_COLUMNS", "COVARIANCE_COLUMNS"]
 
@@ -71,22 +69,11 @@ class Results:
 
     # ---- writing ---------------------------------------------------------
     def to_csv_text(self, decimals=4):
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
+        """results.csv: a header row, then a row per benchmark; floats with
+        ``decimals`` decimals (empty where not finite), written a column at a
+        time (:func:`.table_text.csv_text`)."""
         names = self.names
-        w.writerow(names)
-        cols = [self.columns[n] for n in names]
-        fmt = []
-        for n, c in zip(names, cols):
-            if n in INT_COLUMNS:
-                fmt.append(lambda v: str(int(v)))
-            elif c.dtype.kind == "f":
-                fmt.append(lambda v, d=decimals: _fmt_float(v, d))
-            else:
-                fmt.append(str)
-        for i in range(len(self)):
-            w.writerow([fm(c[i]) for fm, c in zip(fmt, cols)])
-        return buf.getvalue()
+        return csv_text(names, [self.columns[n] for n in names], decimals, INT_COLUMNS)
 
     # ---- construction ----------------------------------------------------
     @classmethod
@@ -103,93 +90,23 @@ class Results:
         merged into ``meta["alignments"]``.
         """
         bm = survey.benchmarks
-        nb = len(bm)
-        ga, gbm, role = survey.ap_alignment, survey.ap_benchmark, survey.ap_role
-        aids = [a.id for a in survey.alignments]
-        out = _empty(nb)
+        out = _empty(len(bm))
         out["id"][:] = bm.id
         out["profile"][:] = bm.profile
         out["E_m"][:], out["N_m"][:], out["H_m"][:] = bm.E, bm.N, bm.H
         out["method"][:] = method
-
-        # frame of each benchmark row: photographed -> its alignment; else first where
-        # it is station or target
-        frame_a = np.full(nb, -1)
-        rolename = np.full(nb, "geodetic", dtype=object)
-        bi = survey.benchmark_index()
-        for j, a in reversed(list(enumerate(survey.alignments))):
-            frame_a[bi[a.target]] = j
-            rolename[bi[a.target]] = "target"
-        for j, a in reversed(list(enumerate(survey.alignments))):
-            frame_a[bi[a.station]] = j
-            rolename[bi[a.station]] = "station"
-        photographed = role != ROLE_TARGET
-        frame_a[gbm[photographed]] = ga[photographed]
-        rolename[gbm[role == ROLE_CONTROL]] = "control"
-        rolename[gbm[role == ROLE_BENCHMARK]] = "benchmark"
-        out["role"][:] = rolename
-        out["alignment"][:] = np.array(aids + [""], dtype=object)[frame_a]
-        k_all = np.append(geo.grid_scale, geo.grid_scale[0] if len(geo.grid_scale) else 1.0)
-        k_row = k_all[np.where(frame_a >= 0, frame_a, -1)]
-        az_row = np.append(geo.azimuth, np.nan)[np.where(frame_a >= 0, frame_a, -1)]
-
-        # geodetic rows: stations, targets, controls (and any other benchmark with a shift)
-        g = survey.geodetic
-        is_geo = np.zeros(nb, dtype=bool)
-        is_geo[g.b] = True
-        is_geo[gbm[role == ROLE_BENCHMARK]] = False
-        rows = g.b[is_geo[g.b]]
-        gi = np.flatnonzero(is_geo[g.b])
-        kk = k_row[rows]
-        out["dE_mm"][rows], out["dN_mm"][rows], out["dH_mm"][rows] = g.dE[gi], g.dN[gi], g.dH[gi]
-        has_frame = frame_a[rows] >= 0
-        dXg, dYg, dZg = frames.shift_map2alignment(g.dE[gi], g.dN[gi], g.dH[gi], az_row[rows], kk)
-        out["dX_mm"][rows] = np.where(has_frame, dXg, np.nan)
-        out["d_along_mm"][rows] = np.where(has_frame, dYg, np.nan)
-        out["dZ_mm"][rows] = np.where(has_frame, dZg, np.nan)
-        # geodetic rows: their errors are a-priori ones (m_* is for plates and passes)
-        for c in ("mp_dX_mm", "m_along_mm"):
-            out[c][rows] = g.m_plan[gi] / kk
-        for c in ("mp_dZ_mm", "m_dH_mm"):
-            out[c][rows] = g.m_H[gi]
-        out["cov_EE_mm2"][rows] = g.m_plan[gi] ** 2
-        out["cov_NN_mm2"][rows] = g.m_plan[gi] ** 2
-        out["cov_EN_mm2"][rows] = 0.0
-        out["orientation"][rows] = "geodetic"
-
-        # photographed benchmarks
-        b = gbm[gb]
-        a_b = ga[gb]
-        along = geo.shift[gb, 1] if d_along is None else np.asarray(d_along, float)
-        m_al = geo.shift_m[gb, 1] if m_along is None else np.asarray(m_along, float)
-        out["dX_mm"][b], out["dZ_mm"][b] = dX, dZ
-        out["d_along_mm"][b] = along
-        out["m_dX_mm"][b], out["m_dZ_mm"][b] = m_dX, m_dZ
-        out["ci_dX_mm"][b], out["ci_dZ_mm"][b] = ci_dX, ci_dZ
-        out["mp_dX_mm"][b], out["mp_dZ_mm"][b] = mp_dX, mp_dZ
-        out["m_along_mm"][b] = m_al
-        out["m_dH_mm"][b] = mp_dZ
-        out["n_plates"][b] = n_plates
-        out["n_rejected"][b] = n_rejected
-        out["orientation"][b] = np.array(["uncorrected", "corrected"], dtype=object)[
-            corrected[a_b].astype(np.intp)]
-        dE, dN, dH = frames.shift_alignment2map(dX, along, dZ, geo.azimuth[a_b],
-                                                geo.grid_scale[a_b])
-        out["dE_mm"][b], out["dN_mm"][b], out["dH_mm"][b] = dE, dN, dH
-        # horizontal covariance: across mp_dX, along m_along, rotated into the map (grid)
-        aE, aN, rE, rN = frames.axes_from_azimuth(geo.azimuth[a_b])
-        kb = geo.grid_scale[a_b]
-        if cov is None:
-            vX, vY = mp_dX ** 2, geo.shift_m[gb, 1] ** 2
-            out["cov_EE_mm2"][b] = kb ** 2 * (vX * rE * rE + vY * aE * aE)
-            out["cov_NN_mm2"][b] = kb ** 2 * (vX * rN * rN + vY * aN * aN)
-            out["cov_EN_mm2"][b] = kb ** 2 * (vX * rE * rN + vY * aE * aN)
-
-        _common_and_magnitudes(survey, out, k_row)
+        frame_a = _frames_and_roles(survey, out)
+        k_row, az_row = _row_factors(geo, frame_a)
+        grows = _geodetic_rows(survey, out, frame_a, k_row, az_row)
+        shot = _photographed_rows(survey, geo, out, gb, dict(
+            dX=dX, dZ=dZ, m_dX=m_dX, m_dZ=m_dZ, ci_dX=ci_dX, ci_dZ=ci_dZ, mp_dX=mp_dX,
+            mp_dZ=mp_dZ, n_plates=n_plates, n_rejected=n_rejected, d_along=d_along,
+            m_along=m_along), corrected, cov is None)
+        p_row, common = _common_lines(survey)
+        _common_and_magnitudes(survey, out, k_row, p_row, common)
         if cov is not None:
-            _covariance_columns(survey, out, b, np.asarray(cov, float), geo.azimuth[a_b], kb,
-                                rows, g, gi, kk, k_row)
-        meta = _meta(survey, geo, method, corrected, sigma_pointing, alpha, plates, warnings)
+            _covariance_columns(out, shot, np.asarray(cov, float), grows, k_row, p_row, common)
+        meta = _meta(survey, geo, method, corrected, sigma_pointing, alpha, warnings)
         for j, extra in enumerate(alignment_meta or []):
             meta["alignments"][j].update(extra)
         for name, col in bm.extra.items():
@@ -197,13 +114,6 @@ class Results:
                 out[name] = col
         meta["extra_columns"] = [n for n in bm.extra if n in out]
         return cls(out, meta, plates)
-
-
-def _fmt_float(v, decimals):
-    if not math.isfinite(v):
-        return ""
-    s = f"{v:.{decimals}f}"
-    return s[1:] if s.startswith("-") and float(s) == 0.0 else s    # no "-0.0000"
 
 
 def _empty(n):
@@ -218,21 +128,130 @@ def _empty(n):
     return out
 
 
-def _common_and_magnitudes(survey, out, k_row):
+def _frames_and_roles(survey, out):
+    """The alignment whose frame each row is given in (-1: none) and its role.
+
+    A photographed benchmark or control is in its alignment's frame; a station or
+    a target in that of the first alignment it is the station (else the target)
+    of; any other benchmark with a geodetic shift has no frame."""
+    bm = survey.benchmarks
+    nb = len(bm)
+    ga, gbm, role = survey.ap_alignment, survey.ap_benchmark, survey.ap_role
+    bi = survey.benchmark_index()
+    frame_a = np.full(nb, -1)
+    rolename = np.full(nb, "geodetic", dtype=object)
+    for which, name in (("target", "target"), ("station", "station")):
+        b = [bi[getattr(a, which)] for a in survey.alignments]
+        u, first = np.unique(np.asarray(b, dtype=np.int64), return_index=True)
+        frame_a[u] = first
+        rolename[u] = name
+    photographed = role != ROLE_TARGET
+    frame_a[gbm[photographed]] = ga[photographed]
+    rolename[gbm[role == ROLE_CONTROL]] = "control"
+    rolename[gbm[role == ROLE_BENCHMARK]] = "benchmark"
+    out["role"][:] = rolename
+    aids = [a.id for a in survey.alignments]
+    out["alignment"][:] = np.array(aids + [""], dtype=object)[frame_a]
+    return frame_a
+
+
+def _row_factors(geo, frame_a):
+    """Grid factor and alignment azimuth of each row's frame (rows without a frame:
+    the first alignment's factor, or 1; no azimuth)."""
+    k_all = np.append(geo.grid_scale, geo.grid_scale[0] if len(geo.grid_scale) else 1.0)
+    where = np.where(frame_a >= 0, frame_a, -1)
+    return k_all[where], np.append(geo.azimuth, np.nan)[where]
+
+
+def _geodetic_rows(survey, out, frame_a, k_row, az_row):
+    """Stations, targets, controls (and any other benchmark with a geodetic shift):
+    their geodetic shifts in every frame and their a-priori errors.  Returns
+    (rows, index of each in the geodetic table)."""
+    nb = len(out["id"])
+    gbm, role = survey.ap_benchmark, survey.ap_role
+    g = survey.geodetic
+    is_geo = np.zeros(nb, dtype=bool)
+    is_geo[g.b] = True
+    is_geo[gbm[role == ROLE_BENCHMARK]] = False
+    rows = g.b[is_geo[g.b]]
+    gi = np.flatnonzero(is_geo[g.b])
+    kk = k_row[rows]
+    out["dE_mm"][rows], out["dN_mm"][rows], out["dH_mm"][rows] = g.dE[gi], g.dN[gi], g.dH[gi]
+    has_frame = frame_a[rows] >= 0
+    dXg, dYg, dZg = frames.shift_map2alignment(g.dE[gi], g.dN[gi], g.dH[gi], az_row[rows], kk)
+    out["dX_mm"][rows] = np.where(has_frame, dXg, np.nan)
+    out["d_along_mm"][rows] = np.where(has_frame, dYg, np.nan)
+    out["dZ_mm"][rows] = np.where(has_frame, dZg, np.nan)
+    # their errors are a-priori ones (m_* is for plates and passes)
+    for c in ("mp_dX_mm", "m_along_mm"):
+        out[c][rows] = g.m_plan[gi] / kk
+    for c in ("mp_dZ_mm", "m_dH_mm"):
+        out[c][rows] = g.m_H[gi]
+    out["cov_EE_mm2"][rows] = g.m_plan[gi] ** 2
+    out["cov_NN_mm2"][rows] = g.m_plan[gi] ** 2
+    out["cov_EN_mm2"][rows] = 0.0
+    out["orientation"][rows] = "geodetic"
+    return dict(rows=rows, gi=gi, kk=kk, has_frame=has_frame, m_plan=g.m_plan[gi],
+                m_H=g.m_H[gi])
+
+
+def _photographed_rows(survey, geo, out, gb, v, corrected, map_covariance):
+    """The photographed benchmarks: the method's shifts and errors (``v``), in every
+    frame.  Returns their rows, alignment azimuths and grid factors."""
+    ga, gbm = survey.ap_alignment, survey.ap_benchmark
+    b = gbm[gb]
+    a_b = ga[gb]
+    along = geo.shift[gb, 1] if v["d_along"] is None else np.asarray(v["d_along"], float)
+    m_al = geo.shift_m[gb, 1] if v["m_along"] is None else np.asarray(v["m_along"], float)
+    out["dX_mm"][b], out["dZ_mm"][b] = v["dX"], v["dZ"]
+    out["d_along_mm"][b] = along
+    out["m_dX_mm"][b], out["m_dZ_mm"][b] = v["m_dX"], v["m_dZ"]
+    out["ci_dX_mm"][b], out["ci_dZ_mm"][b] = v["ci_dX"], v["ci_dZ"]
+    out["mp_dX_mm"][b], out["mp_dZ_mm"][b] = v["mp_dX"], v["mp_dZ"]
+    out["m_along_mm"][b] = m_al
+    out["m_dH_mm"][b] = v["mp_dZ"]
+    out["n_plates"][b] = v["n_plates"]
+    out["n_rejected"][b] = v["n_rejected"]
+    out["orientation"][b] = np.array(["uncorrected", "corrected"], dtype=object)[
+        corrected[a_b].astype(np.intp)]
+    az, kb = geo.azimuth[a_b], geo.grid_scale[a_b]
+    dE, dN, dH = frames.shift_alignment2map(v["dX"], along, v["dZ"], az, kb)
+    out["dE_mm"][b], out["dN_mm"][b], out["dH_mm"][b] = dE, dN, dH
+    if map_covariance:
+        # horizontal covariance: across mp_dX, along m_along, rotated into the map (grid)
+        aE, aN, rE, rN = frames.axes_from_azimuth(az)
+        vX, vY = v["mp_dX"] ** 2, geo.shift_m[gb, 1] ** 2
+        out["cov_EE_mm2"][b] = kb ** 2 * (vX * rE * rE + vY * aE * aE)
+        out["cov_NN_mm2"][b] = kb ** 2 * (vX * rN * rN + vY * aN * aN)
+        out["cov_EN_mm2"][b] = kb ** 2 * (vX * rE * rN + vY * aE * aN)
+    return dict(rows=b, azimuth=az, k=kb)
+
+
+def _common_lines(survey):
+    """The profile of every row, and per profile its common line: the rows of its
+    ends and its grid azimuth."""
     bm = survey.benchmarks
     bi = survey.benchmark_index()
-    for p in survey.profiles:
-        sel = bm.profile == p.id
-        i0, i1 = bi[p.common_line[0]], bi[p.common_line[1]]
-        az = frames.grid_azimuth(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
-        k = k_row[sel]
-        X, Y, _ = frames.map2alignment(bm.E[sel], bm.N[sel], bm.H[sel], bm.E[i0], bm.N[i0],
-                                       bm.H[i0], az, k)
-        out["chainage_m"][sel], out["offset_m"][sel] = Y, X
-        dXc, dYc, _ = frames.shift_map2alignment(out["dE_mm"][sel], out["dN_mm"][sel],
-                                                 out["dH_mm"][sel], az, k)
-        out["d_across_common_mm"][sel] = dXc
-        out["d_along_common_mm"][sel] = dYc
+    p_index = {p.id: j for j, p in enumerate(survey.profiles)}
+    p_row = lookup_codes(bm.profile, p_index)
+    i0 = np.array([bi[p.common_line[0]] for p in survey.profiles], dtype=np.int64)
+    i1 = np.array([bi[p.common_line[1]] for p in survey.profiles], dtype=np.int64)
+    az = frames.grid_azimuth(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
+    return p_row, dict(i0=i0, i1=i1, azimuth=az)
+
+
+def _common_and_magnitudes(survey, out, k_row, p_row, common):
+    """Chainage and offset on the common line, the shift in its frame, and the
+    horizontal magnitude and azimuth of every row's map shift."""
+    bm = survey.benchmarks
+    i0 = common["i0"][p_row]
+    az = common["azimuth"][p_row]
+    X, Y, _ = frames.map2alignment(bm.E, bm.N, bm.H, bm.E[i0], bm.N[i0], bm.H[i0], az, k_row)
+    out["chainage_m"][:], out["offset_m"][:] = Y, X
+    dXc, dYc, _ = frames.shift_map2alignment(out["dE_mm"], out["dN_mm"], out["dH_mm"], az,
+                                             k_row)
+    out["d_across_common_mm"][:] = dXc
+    out["d_along_common_mm"][:] = dYc
     out["d_horizontal_mm"][:] = np.hypot(out["dE_mm"], out["dN_mm"])
     out["azimuth_deg"][:] = frames.grid_azimuth(out["dE_mm"], out["dN_mm"])
 
@@ -244,16 +263,18 @@ COVARIANCE_COLUMNS = [
 ]
 
 
-def _covariance_columns(survey, out, b, cov, az_b, kb, rows, g, gi, kk, k_row):
+def _covariance_columns(out, shot, cov, grows, k_row, p_row, common):
     """Full covariances: alignment frame (X across, Y along, Z up, ground), map (grid),
     common line (ground).  Geodetic rows get their diagonal geodetic covariance."""
     nb = len(out["id"])
     for c in COVARIANCE_COLUMNS:
         out[c] = np.full(nb, np.nan)
+    b = shot["rows"]
     for c, (i, j) in zip(COVARIANCE_COLUMNS[:6], [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2),
                                                   (2, 2)]):
         out[c][b] = cov[:, i, j]
-    aE, aN, rE, rN = frames.axes_from_azimuth(az_b)
+    aE, aN, rE, rN = frames.axes_from_azimuth(shot["azimuth"])
+    kb = shot["k"]
     T = np.zeros((len(b), 3, 3))
     T[:, 0, 0], T[:, 0, 1] = kb * rE, kb * aE
     T[:, 1, 0], T[:, 1, 1] = kb * rN, kb * aN
@@ -265,70 +286,90 @@ def _covariance_columns(survey, out, b, cov, az_b, kb, rows, g, gi, kk, k_row):
         Cm[:, 2, 2], Cm[:, 0, 2], Cm[:, 1, 2])
     out["m_dH_mm"][b] = np.sqrt(Cm[:, 2, 2])
     # geodetic rows (stations, targets, controls): diagonal, plan isotropic
-    out["cov_HH_mm2"][rows] = g.m_H[gi] ** 2
+    rows = grows["rows"]
+    out["cov_HH_mm2"][rows] = grows["m_H"] ** 2
     out["cov_EH_mm2"][rows] = 0.0
     out["cov_NH_mm2"][rows] = 0.0
-    # common line: map (grid) -> common frame (ground), per profile
+    # common line: map (grid) -> common frame (ground)
+    cE, cN, qE, qN = frames.axes_from_azimuth(common["azimuth"][p_row])
+    ee, en, nn = out["cov_EE_mm2"], out["cov_EN_mm2"], out["cov_NN_mm2"]
+    k = k_row
+    # across = (dE qE + dN qN)/k, along = (dE cE + dN cN)/k
+    out["c_across_common_mm2"][:] = (qE * qE * ee + 2 * qE * qN * en + qN * qN * nn) / k ** 2
+    out["c_along_common_mm2"][:] = (cE * cE * ee + 2 * cE * cN * en + cN * cN * nn) / k ** 2
+    out["c_across_along_common_mm2"][:] = (qE * cE * ee + (qE * cN + qN * cE) * en
+                                           + qN * cN * nn) / k ** 2
+
+
+def _profile_scales(survey, geo):
+    """Grid factor of each profile: the mean of its alignments' (the first alignment's,
+    or 1, for a profile without alignments)."""
+    p_index = {p.id: j for j, p in enumerate(survey.profiles)}
+    P = len(survey.profiles)
+    a_prof = np.array([p_index[a.profile] for a in survey.alignments], dtype=np.int64)
+    k = np.asarray(geo.grid_scale, dtype=float)[:len(a_prof)]
+    count = np.bincount(a_prof, minlength=P)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.bincount(a_prof, weights=k, minlength=P) / count
+    default = float(np.atleast_1d(geo.grid_scale)[0]) if np.size(geo.grid_scale) else 1.0
+    scale[count == 0] = default
+    many = np.flatnonzero(count >= 3)   # np.mean adds three and more in its own order
+    if many.size:
+        groups = np.split(k[np.argsort(a_prof, kind="stable")], np.cumsum(count)[:-1])
+        for p in many.tolist():
+            scale[p] = float(np.mean(groups[p]))
+    return scale
+
+
+def _meta(survey, geo, method, corrected, sigma, alpha, warnings):
+    """The lineage: survey, epochs, CRS, method, and per alignment and profile."""
     bm = survey.benchmarks
-    bi = survey.benchmark_index()
-    for p in survey.profiles:
-        sel = np.flatnonzero(bm.profile == p.id)
-        i0, i1 = bi[p.common_line[0]], bi[p.common_line[1]]
-        az = frames.grid_azimuth(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
-        cE, cN, qE, qN = frames.axes_from_azimuth(az)
-        k = k_row[sel]
-        ee, en, nn = (out["cov_EE_mm2"][sel], out["cov_EN_mm2"][sel],
-                      out["cov_NN_mm2"][sel])
-        # across = (dE qE + dN qN)/k, along = (dE cE + dN cN)/k
-        out["c_across_common_mm2"][sel] = (qE * qE * ee + 2 * qE * qN * en + qN * qN * nn) / k ** 2
-        out["c_along_common_mm2"][sel] = (cE * cE * ee + 2 * cE * cN * en + cN * cN * nn) / k ** 2
-        out["c_across_along_common_mm2"][sel] = (qE * cE * ee + (qE * cN + qN * cE) * en
-                                                 + qN * cN * nn) / k ** 2
-
-
-def _profile_scale(survey, geo, pid):
-    """Grid factor of a profile: the mean of its alignments' (1 without alignments)."""
-    k = [geo.grid_scale[j] for j, a in enumerate(survey.alignments) if a.profile == pid]
-    if not k:
-        k = list(np.atleast_1d(geo.grid_scale)[:1]) or [1.0]
-    return float(np.mean(k))
-
-
-def _meta(survey, geo, method, corrected, sigma, alpha, plates, warnings):
-    bm = survey.benchmarks
-    bi = survey.benchmark_index()
-    al = []
-    for j, a in enumerate(survey.alignments):
-        s, t = bi[a.station], bi[a.target]
-        al.append(dict(
-            id=a.id, profile=a.profile, station=a.station, target=a.target,
-            controls=list(a.controls), E=(float(bm.E[s]), float(bm.E[t])),
-            N=(float(bm.N[s]), float(bm.N[t])), length_m=float(np.hypot(
-                bm.E[t] - bm.E[s], bm.N[t] - bm.N[s]) / geo.grid_scale[j]),
-            azimuth_deg=float(geo.azimuth[j]), grid_scale=float(geo.grid_scale[j]),
-            orientation="corrected" if corrected[j] else "uncorrected",
-            sigma_px_mm=float(sigma[j, 0]), sigma_pz_mm=float(sigma[j, 1]),
-            plates=[int(p) for p in survey.plates[j]],
-            instrument_height_m=a.instrument_height_m,
-            instrument_height_change_mm=a.instrument_height_change_mm,
-            focal_length_change_mm=a.focal_length_change_mm,
-            current_azimuth_change_rad=float(alpha[j])))
-    pr = []
-    for p in survey.profiles:
-        i0, i1 = bi[p.common_line[0]], bi[p.common_line[1]]
-        pr.append(dict(id=p.id, common_line=list(p.common_line),
-                       E=(float(bm.E[i0]), float(bm.E[i1])), N=(float(bm.N[i0]), float(bm.N[i1])),
-                       azimuth_deg=float(frames.grid_azimuth(bm.E[i1] - bm.E[i0],
-                                                             bm.N[i1] - bm.N[i0])),
-                       length_m=float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])
-                                      / _profile_scale(survey, geo, p.id)),
-                       grid_length_m=float(np.hypot(bm.E[i1] - bm.E[i0],
-                                                    bm.N[i1] - bm.N[i0]))))
     return dict(survey=survey.name, source=survey.source, crs=survey.crs,
                 epochs=list(survey.epochs), method=method,
                 focal_length_mm=survey.focal_length_mm,
-                pass_tolerance_mm=survey.pass_tolerance_mm, alignments=al, profiles=pr,
-                warnings=list(warnings))
+                pass_tolerance_mm=survey.pass_tolerance_mm,
+                alignments=_alignment_meta(survey, geo, corrected, sigma, alpha),
+                profiles=_profile_meta(survey, geo, bm), warnings=list(warnings))
+
+
+def _alignment_meta(survey, geo, corrected, sigma, alpha):
+    """Per alignment: its points, end coordinates, length, azimuth, factor,
+    orientation, pointing precision, plates and camera values."""
+    bm = survey.benchmarks
+    bi = survey.benchmark_index()
+    s = np.array([bi[a.station] for a in survey.alignments], dtype=np.int64)
+    t = np.array([bi[a.target] for a in survey.alignments], dtype=np.int64)
+    k = np.asarray(geo.grid_scale, dtype=float)[:len(s)]
+    length = (np.hypot(bm.E[t] - bm.E[s], bm.N[t] - bm.N[s]) / k).tolist()
+    cols = zip(survey.alignments, bm.E[s].tolist(), bm.E[t].tolist(), bm.N[s].tolist(),
+               bm.N[t].tolist(), length, np.asarray(geo.azimuth)[:len(s)].tolist(),
+               k.tolist(), np.asarray(corrected)[:len(s)].tolist(),
+               np.asarray(sigma)[:len(s), 0].tolist(), np.asarray(sigma)[:len(s), 1].tolist(),
+               survey.plates, np.asarray(alpha)[:len(s)].tolist())
+    return [dict(
+        id=a.id, profile=a.profile, station=a.station, target=a.target,
+        controls=list(a.controls), E=(es, et), N=(ns, nt), length_m=ln, azimuth_deg=az,
+        grid_scale=kk, orientation="corrected" if cor else "uncorrected",
+        sigma_px_mm=sx, sigma_pz_mm=sz, plates=pl.tolist(),
+        instrument_height_m=a.instrument_height_m,
+        instrument_height_change_mm=a.instrument_height_change_mm,
+        focal_length_change_mm=a.focal_length_change_mm, current_azimuth_change_rad=al)
+        for a, es, et, ns, nt, ln, az, kk, cor, sx, sz, pl, al in cols]
+
+
+def _profile_meta(survey, geo, bm):
+    """Per profile: its common line, its ends, grid azimuth and lengths."""
+    bi = survey.benchmark_index()
+    i0 = np.array([bi[p.common_line[0]] for p in survey.profiles], dtype=np.int64)
+    i1 = np.array([bi[p.common_line[1]] for p in survey.profiles], dtype=np.int64)
+    dE, dN = bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0]
+    grid = np.hypot(dE, dN)
+    cols = zip(survey.profiles, bm.E[i0].tolist(), bm.E[i1].tolist(), bm.N[i0].tolist(),
+               bm.N[i1].tolist(), frames.grid_azimuth(dE, dN).tolist(),
+               (grid / _profile_scales(survey, geo)).tolist(), grid.tolist())
+    return [dict(id=p.id, common_line=list(p.common_line), E=(e0, e1), N=(n0, n1),
+                 azimuth_deg=az, length_m=ln, grid_length_m=gl)
+            for p, e0, e1, n0, n1, az, ln, gl in cols]
 
 
 def geodetic_only_results(survey, grid_scale=1.0):

@@ -1,0 +1,216 @@
+"""CSV text of result columns, written a whole column at a time.
+
+:func:`csv_text` gives, byte for byte, what :mod:`csv` writes when every cell
+is formatted on its own (floats as ``f"{v:.4f}"`` without a ``-`` on a zero,
+empty where not finite; whole-number columns as ``str(int(v))``; anything else
+as ``str(v)``), but formats columns with numpy: the digits of a float come
+from the integer ``round(v * 10**decimals)``, and the few cells where that
+rounding could differ from the correctly rounded decimal (a value within a
+few units in the last place of a half, or too large for 64-bit integers)
+are formatted by Python.  Each column becomes a byte matrix, padded with
+zeros; the rows are the matrices side by side with the zeros dropped.
+"""
+
+import csv
+import io
+import math
+
+import numpy as np
+
+__all__ = ["csv_text", "fixed_cell", "fixed_column"]
+
+_ROWS = 1 << 15           # rows formatted at a time (bounds the byte matrices)
+
+
+def fixed_cell(v, decimals):
+    """One float as the results table writes it (the reference of :func:`fixed_column`)."""
+    if not math.isfinite(v):
+        return ""
+    s = f"{v:.{decimals}f}"
+    return s[1:] if s.startswith("-") and float(s) == 0.0 else s    # no "-0.0000"
+
+
+def _digits(a, width):
+    """(n, width) ASCII digits of non-negative int64 ``a``, leading zeros as 0 bytes
+    (the units digit kept)."""
+    p = 10 ** np.arange(width - 1, -1, -1, dtype=np.int64)
+    out = ((a[:, None] // p) % 10 + 48).astype(np.uint8)
+    out[(a[:, None] < p) & (p > 1)] = 0
+    return out
+
+
+def _width(a):
+    """Digits of the largest of the non-negative ints ``a``."""
+    return len(str(int(a.max()))) if len(a) else 1
+
+
+def fixed_column(v, decimals):
+    """(n, w) byte matrix of ``fixed_cell(x, decimals)`` for each float ``x`` of ``v``
+    (0 bytes are padding)."""
+    v = np.asarray(v, dtype=np.float64)
+    n = len(v)
+    finite = np.isfinite(v)
+    with np.errstate(invalid="ignore", over="ignore"):
+        s = v * 10.0 ** decimals
+        near_half = np.abs(s - np.floor(s) - 0.5) <= 4 * np.spacing(np.abs(s))
+    python = finite & (near_half | ~(np.abs(s) < 2.0 ** 52))
+    plain = finite & ~python
+    q = np.zeros(n, dtype=np.int64)
+    q[plain] = np.rint(s[plain]).astype(np.int64)
+    a = np.abs(q)
+    ip, fp = a // 10 ** decimals, a % 10 ** decimals
+    sign = np.where((q != 0) & (v < 0), ord("-"), 0).astype(np.uint8)[:, None]
+    parts = [sign, _digits(ip, _width(ip))]
+    if decimals:
+        frac = _digits(fp, decimals)
+        frac[frac == 0] = ord("0")
+        parts += [np.full((n, 1), ord("."), np.uint8), frac]
+    m = np.hstack(parts)
+    m[~plain] = 0
+    if python.any():
+        m = _put_texts(m, np.flatnonzero(python),
+                       [fixed_cell(x, decimals) for x in v[python].tolist()])
+    return m
+
+
+def _int_column(v):
+    """(n, w) byte matrix of ``str(int(x))`` for an integer column."""
+    v = np.asarray(v, dtype=np.int64)
+    a = np.abs(v)
+    if len(v) and a.min() < 0:                      # the most negative int64
+        return _label_column([str(int(x)) for x in v.tolist()])
+    sign = np.where(v < 0, ord("-"), 0).astype(np.uint8)[:, None]
+    return np.hstack([sign, _digits(a, _width(a))])
+
+
+def _put_texts(m, rows, texts):
+    """``m`` with the rows ``rows`` replaced by ``texts`` (widened as needed)."""
+    enc = [t.encode("utf-8") for t in texts]
+    w = max([m.shape[1]] + [len(e) for e in enc])
+    if w > m.shape[1]:
+        m = np.hstack([m, np.zeros((len(m), w - m.shape[1]), np.uint8)])
+    for i, e in zip(rows.tolist(), enc):
+        m[i] = 0
+        m[i, :len(e)] = np.frombuffer(e, np.uint8)
+    return m
+
+
+class _NulInText(Exception):
+    """A NUL character, which the byte matrices take for padding."""
+
+
+def _label_matrix(labels):
+    """(len(labels), w) byte matrix of CSV fields (UTF-8, 0-padded)."""
+    enc = [_field(s).encode("utf-8") for s in labels]
+    if any(b"\0" in e for e in enc):
+        raise _NulInText
+    w = max([1] + [len(e) for e in enc])
+    m = np.zeros((len(enc), w), np.uint8)
+    for i, e in enumerate(enc):
+        m[i, :len(e)] = np.frombuffer(e, np.uint8)
+    return m
+
+
+def _label_column(cells):
+    """(n, w) byte matrix of text cells, formatted once per distinct value."""
+    index = {}
+    codes = np.fromiter((index.setdefault(c, len(index)) for c in cells), dtype=np.int64,
+                        count=len(cells))
+    return _label_matrix(list(index))[codes]
+
+
+def _field(s):
+    """A cell as the csv module writes it among others (quoted where it must be)."""
+    if s == "":
+        return ""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([s])
+    return buf.getvalue()[:-1]
+
+
+def _text_cells(c):
+    """``str(v)`` of every cell of a column that is neither float nor whole numbers."""
+    if c.dtype.kind in "US":
+        return [str(v) for v in c.tolist()] if c.dtype.kind == "S" else c.tolist()
+    try:
+        uniq = {}
+        codes = np.fromiter((uniq.setdefault(v, len(uniq)) for v in c.tolist()),
+                            dtype=np.int64, count=len(c))
+        labels = [str(v) for v in uniq]
+        return [labels[k] for k in codes.tolist()]
+    except TypeError:                     # unhashable cells
+        return [str(v) for v in c]
+
+
+def _column_matrix(name, c, decimals, int_columns):
+    """The byte matrix of one column, as the reference writer formats it."""
+    if name in int_columns and c.dtype.kind in "iu":
+        return _int_column(c)
+    if name in int_columns:
+        return _label_column([str(int(v)) for v in c])
+    if c.dtype.kind == "f":
+        return fixed_column(c, decimals)
+    if c.dtype.kind == "i":
+        return _int_column(c)
+    return _label_column(_text_cells(c))
+
+
+def csv_text(names, columns, decimals=4, int_columns=()):
+    """The CSV text (header row, then one row per index) of equal-length columns.
+
+    Parameters
+    ----------
+    names : list of str
+        Column names, in order.
+    columns : list of ndarray
+        One per name.
+    decimals : int
+        Decimals of float columns.
+    int_columns : set of str
+        Columns written as whole numbers.
+
+    Returns
+    -------
+    str
+        The same text as :func:`reference_csv_text`.
+    """
+    try:
+        return _matrix_text(names, columns, decimals, int_columns)
+    except _NulInText:
+        return reference_csv_text(names, columns, decimals, int_columns)
+
+
+def _matrix_text(names, columns, decimals, int_columns):
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(names)
+    n = len(columns[0]) if columns else 0
+    chunks = [buf.getvalue().encode("utf-8")]
+    for lo in range(0, n, _ROWS):
+        hi = min(n, lo + _ROWS)
+        mats = []
+        for j, (name, c) in enumerate(zip(names, columns)):
+            mats.append(_column_matrix(name, np.asarray(c)[lo:hi], decimals, int_columns))
+            sep = ord(",") if j < len(names) - 1 else ord("\n")
+            mats.append(np.full((hi - lo, 1), sep, np.uint8))
+        m = np.hstack(mats).ravel()
+        chunks.append(m[m != 0].tobytes())
+    return b"".join(chunks).decode("utf-8")
+
+
+def reference_csv_text(names, columns, decimals=4, int_columns=()):
+    """The same text, one cell at a time with the csv module (slow; for checks and
+    for cells :func:`csv_text` cannot take, e.g. text with NUL characters)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    fmt = []
+    for n, c in zip(names, columns):
+        if n in int_columns:
+            fmt.append(lambda v: str(int(v)))
+        elif c.dtype.kind == "f":
+            fmt.append(lambda v, d=decimals: fixed_cell(v, d))
+        else:
+            fmt.append(str)
+    for i in range(len(columns[0]) if columns else 0):
+        w.writerow([fm(c[i]) for fm, c in zip(fmt, columns)])
+    return buf.getvalue()
