@@ -226,7 +226,7 @@ def fused(po, G, P, o_of_g, b, a_b, x0, z0, Y, dY, C1, Rel, f1, xo, zo, zO):
     plane, plate mean and Bessel's standard deviation.  The least a vectorised
     reduction must compute; no validation, no a-priori errors, no frames.
     """
-    key = po.key2 >> 1                   # the survey's precomputed grouping key
+    key = po.g * P + po.k                # the grouping key of point and plate
     n = np.bincount(key, minlength=G * P).reshape(G, P)
     pxm = np.bincount(key, po.px, G * P).reshape(G, P) / n
     pzm = np.bincount(key, po.pz, G * P).reshape(G, P) / n

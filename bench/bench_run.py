@@ -8,7 +8,9 @@ For surveys of 100, 1000 and 10^4 profiles (10 benchmarks each, two alignments,
   process (read, validate, CRS check, reduce, significance, results.csv);
 * the *floor*: a process that reads the same four CSV tables with
   ``pandas.read_csv`` and writes a table of as many rows and the same columns
-  (floats with 4 decimals) with ``DataFrame.to_csv``;
+  (floats rounded to 4 decimals, then pandas' own fast float text: a
+  ``float_format`` would format every cell in Python, a slower floor) with
+  ``DataFrame.to_csv``;
 * their ratio (goals: <= 3x at 10^4 benchmarks, <= 2x at 10^5 benchmarks);
 * the peak resident memory of our process (``wait4``'s ``ru_maxrss``) against
   the size of the input tables on disk (goal: <= 3x);
@@ -53,7 +55,7 @@ for k, name in enumerate(names):
         cols[name] = np.full(n, 8)
     else:
         cols[name] = nums[k % 3].to_numpy() * (1.0 + 1e-3 * k)
-pd.DataFrame(cols).to_csv(out, index=False, float_format="%.4f")
+pd.DataFrame(cols).round(4).to_csv(out, index=False)   # pandas' fast float text
 """
 
 

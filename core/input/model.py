@@ -57,7 +57,7 @@ class Benchmarks:
     N: np.ndarray
     H: np.ndarray             # m
     extra: dict               # further columns, carried to the outputs
-    rows: np.ndarray          # row numbers in the source table
+    rows: np.ndarray          # row numbers in the source table (int32 or int64)
 
     def __len__(self):
         return len(self.id)
@@ -83,14 +83,14 @@ class Taping:
 @dataclass
 class Pointings:
     """The stereocomparator record, one entry per pointing, as codes and floats."""
-    g: np.ndarray             # alignment point index
-    k: np.ndarray             # plate index within the alignment
+    g: np.ndarray             # alignment point index (int32 or int64)
+    k: np.ndarray             # plate index within the alignment (int32 or int64)
     forward: np.ndarray       # bool, pass F
     x: np.ndarray             # mm, reference plate, origin at image of O (NaN: predict)
     z: np.ndarray
     px: np.ndarray            # mm, current minus reference plate
     pz: np.ndarray
-    rows: np.ndarray          # row numbers in the source table
+    rows: np.ndarray          # row numbers in the source table (int32 or int64)
     key2: np.ndarray = None   # (g * n_plates_max + k) * 2 + backward: grouping key
 
     def __len__(self):

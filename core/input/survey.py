@@ -410,129 +410,123 @@ def _pointings(meta, pt, alignments, bm, bindex, bt, ap):
     x = pt.floats("x_mm", required=False, allow_empty=True)
     z = pt.floats("z_mm", required=False, allow_empty=True)
     al_index = {a.id: j for j, a in enumerate(alignments)}
-    a_code = _codes_in(pt, p_al, al_index, "alignment", lambda v: (
-        f"unknown alignment '{v}' (declared: {', '.join(al_index)})"))
-    fwd = _codes_in(pt, p_pass, PASSES, "pass", lambda v: (
-        f"pass must be F (forward) or B (backward), got {v!r}")).astype(bool)
+    a_code = _label_values(pt, p_al, al_index, "alignment", lambda v: (
+        f"unknown alignment '{v}' (declared: {', '.join(al_index)})"))[p_al[1]]
+    fwd = _label_values(pt, p_pass, PASSES, "pass", lambda v: (
+        f"pass must be F (forward) or B (backward), got {v!r}")).astype(bool)[p_pass[1]]
     b_of = lookup_codes(id_uniq, bindex)
     if (b_of < 0).any():
         u = int(np.argmax(b_of < 0))
         raise pt.error(f"benchmark '{id_uniq[u]}' is not in {bt.name}",
                        int(np.argmax(id_code == u)), "id")
-    g_code = _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_of[id_code],
-                                 len(bm), ap)
-    k_code, plates = _plate_indices(meta, pt, alignments, bm, bt, ap, a_code, g_code, plate)
-    P = max(len(p) for p in plates)
-    poi = Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers,
-                    (g_code * P + k_code) * 2 + (~fwd))
-    return poi, plates
+    k_code, pairs = _plate_index(a_code, plate, len(alignments))
+    del plate
+    g_code = _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_of, len(bm), ap)
+    plates = _check_plates(meta, pt, alignments, bm, bt, ap, a_code, g_code, k_code, pairs)
+    # the grouping key (key2) is left to the reduction: a survey of millions of
+    # pointings then holds one array fewer while the reduction works
+    return Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers), plates
 
 
-def _codes_in(table, factorized, index, column, message):
-    """The value of ``index`` for every row of a factorized column; the message
-    of the first value not in it, at its first row."""
+def _label_values(table, factorized, index, column, message):
+    """The value of ``index`` for every distinct value of a factorized column; the
+    message of the first value not in it, at its first row."""
     uniq, codes = factorized
     out = np.empty(len(uniq), dtype=np.int64)
     for u, v in enumerate(uniq):
         if v not in index:
             raise table.error(message(v), int(first_rows(codes, len(uniq))[u]), column)
         out[u] = index[v]
-    return out[codes]
+    return out
 
 
-def _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_row, nb, ap):
-    """The alignment point of every pointing, by its (alignment, benchmark) pair."""
-    ap_a, ap_b = ap[0], ap[1]
-    g_key = ap_a * nb + ap_b
-    g_sort = np.argsort(g_key, kind="stable")
-    sorted_key = g_key[g_sort]
-    key = a_code * nb + b_row
-    pos = np.minimum(np.searchsorted(sorted_key, key), max(len(g_key) - 1, 0))
-    found = sorted_key[pos] == key if len(g_key) else np.zeros(len(key), bool)
+def _alignment_point_of(pt, alignments, id_uniq, id_code, a_code, b_of, nb, ap):
+    """The alignment point of every pointing, by its (alignment, benchmark) pair: the
+    point where the benchmark is photographed (a control or a benchmark of its
+    alignment), else the target of the pointing's alignment."""
+    ap_a, ap_b, ap_r = ap
+    G = len(ap_a)
+    shot = np.flatnonzero(ap_r != ROLE_TARGET)
+    small = np.int32 if G < 2 ** 31 - 1 else np.int64   # one of millions per pointing
+    g_shot = np.full(nb, G, dtype=small)                # G: not photographed
+    g_shot[ap_b[shot]] = shot
+    g_target = np.flatnonzero(ap_r == ROLE_TARGET).astype(small)   # one per alignment
+    g = g_shot[b_of][id_code]
+    other = np.flatnonzero(np.append(ap_a, -1)[g] != a_code)   # not photographed in it
+    tg = g_target[a_code[other]]
+    found = ap_b[tg] == b_of[id_code[other]]
     if not found.all():
-        i = int(np.argmin(found))
+        i = int(other[np.argmin(found)])
         aid, bid = alignments[a_code[i]].id, id_uniq[id_code[i]]
         raise pt.error(f"'{bid}' is neither the target, a control nor a photographed "
                        f"benchmark of {aid} (station {alignments[a_code[i]].station} is not "
                        "pointed)", i, "id")
-    return g_sort[pos]
+    g[other] = tg
+    return g
 
 
-def _plate_indices(meta, pt, alignments, bm, bt, ap, a_code, g_code, plate):
-    """The plate index of every pointing within its alignment, and per alignment the
-    sorted plate numbers.  Every alignment has two plates or more, its target on
-    every plate, and pointings of each of its points."""
+def _plate_index(a_code, plate, A):
+    """The index of every pointing's plate in the sorted plates of its alignment,
+    and the distinct (alignment, plate) pairs, sorted: (k per row, dict with
+    ``alignment`` and ``plate`` per pair, ``first``: the first pair of each
+    alignment)."""
+    if not len(plate):
+        e = np.zeros(0, dtype=np.int64)
+        return e, dict(alignment=e, plate=e, first=np.zeros(A, np.int64))
+    lo, hi = int(plate.min()), int(plate.max())
+    span = hi - lo + 1
+    if A * span <= 4 * len(plate) + 1024:      # a table of the pairs: no sort
+        key = a_code * span
+        key += plate
+        key -= lo
+        seen = np.bincount(key, minlength=A * span).reshape(A, span) > 0
+        k_code = (np.cumsum(seen, axis=1, dtype=np.int32) - 1).ravel()[key]   # few plates
+        del key
+        pairs = np.flatnonzero(seen)
+        pair_a, pair_plate = pairs // span, pairs % span + lo
+    else:
+        uniq, inv = np.unique(np.stack([a_code, plate], axis=1), axis=0, return_inverse=True)
+        pair_a, pair_plate = uniq[:, 0].copy(), uniq[:, 1].copy()
+        k_code = inv.ravel() - np.searchsorted(pair_a, np.arange(A))[a_code]
+    first = np.searchsorted(pair_a, np.arange(A))
+    return k_code, dict(alignment=pair_a, plate=pair_plate, first=first)
+
+
+def _check_plates(meta, pt, alignments, bm, bt, ap, a_code, g_code, k_code, pairs):
+    """Per alignment its sorted plate numbers; every alignment has two plates or
+    more, its target on every plate, and pointings of each of its points."""
     A, G = len(alignments), len(ap[0])
-    k_code, pair_a, pair_plate = _plate_pairs(a_code, plate, A)
-    n_plates = np.bincount(pair_a, minlength=A)
-    first_pair = np.concatenate(([0], np.cumsum(n_plates)[:-1]))
-    plates = np.split(pair_plate, np.cumsum(n_plates)[:-1]) if A else []
+    n_plates = np.bincount(pairs["alignment"], minlength=A)
+    plates = np.split(pairs["plate"], np.cumsum(n_plates)[:-1]) if A else []
     # the target on every plate: pairs (alignment, plate) seen with the target
-    is_target = ap[2][g_code] == ROLE_TARGET
-    pair_of_row = first_pair[a_code] + k_code
-    target_seen = np.bincount(pair_of_row[is_target], minlength=len(pair_a)) > 0
-    no_target = np.flatnonzero(~target_seen)
+    t = np.flatnonzero((ap[2] == ROLE_TARGET)[g_code])
+    t_pair = pairs["first"][a_code[t]] + k_code[t]
+    no_target = np.flatnonzero(np.bincount(t_pair, minlength=len(pairs["alignment"])) == 0)
     # every alignment point pointed
-    pointed = np.bincount(g_code, minlength=G) > 0
-    unpointed = np.flatnonzero(~pointed)
+    unpointed = np.flatnonzero(np.bincount(g_code, minlength=G) == 0)
     fail = np.full(A, 3)            # 0: plates, 1: target, 2: a point without pointings
     np.minimum.at(fail, ap[0][unpointed], 2)
-    np.minimum.at(fail, pair_a[no_target], 1)
+    np.minimum.at(fail, pairs["alignment"][no_target], 1)
     fail[n_plates < 2] = 0
     bad = np.flatnonzero(fail < 3)
     if bad.size:
         j = int(bad[0])
-        _plate_error(meta, pt, bt, bm, ap, alignments, j, int(fail[j]), plates, n_plates,
-                     first_pair, no_target, unpointed, a_code, k_code)
-    return k_code, plates
-
-
-def _plate_error(meta, pt, bt, bm, ap, alignments, j, kind, plates, n_plates, first_pair,
-                 no_target, unpointed, a_code, k_code):
-    """The message of the first plate check that alignment ``j`` fails."""
-    a = alignments[j]
-    if kind == 0:
-        raise meta.error(f"alignment {a.id} has {n_plates[j]} plate(s) in {pt.name}: at least "
-                         "two are needed for the precision of the plate mean", "id",
-                         "alignment", j)
-    if kind == 1:
-        k = int(no_target[np.searchsorted(no_target, first_pair[j])] - first_pair[j])
-        first = int(np.flatnonzero((a_code == j) & (k_code == k))[0])
-        raise pt.error(f"plate {plates[j][k]} of {a.id} has no pointing on the target "
-                       f"'{a.target}' (the origin of image coordinates)", first, "id")
-    g = int(unpointed[np.searchsorted(ap[0][unpointed], j)])
-    b = int(ap[1][g])
-    what = "control" if ap[2][g] == ROLE_CONTROL else "benchmark"
-    raise bt.error(f"{what} '{bm.id[b]}' is photographed in {a.id} but has no pointings "
-                   f"in {pt.name}", b, "alignment")
-
-
-def _plate_pairs(a_code, plate, A):
-    """Distinct (alignment, plate) pairs sorted, the plate index of every row within
-    its alignment: (k per row, alignment per pair, plate number per pair)."""
-    if not len(plate):
-        e = np.zeros(0, dtype=np.int64)
-        return e, e, e
-    lo, hi = int(plate.min()), int(plate.max())
-    span = hi - lo + 1
-    if A * span <= 4 * len(plate) + 1024:      # a table of pairs: no sort
-        key = a_code * span + (plate - lo)
-        seen = np.bincount(key, minlength=A * span) > 0
-        pairs = np.flatnonzero(seen)
-        rank = np.cumsum(seen) - 1             # pair number of each present key
-        pair_of_row = rank[key]
-    else:
-        key = np.stack([a_code, plate], axis=1)
-        pairs_ap, pair_of_row = np.unique(key, axis=0, return_inverse=True)
-        pair_of_row = pair_of_row.ravel()
-        pairs = None
-    if pairs is not None:
-        pair_a, pair_plate = pairs // span, pairs % span + lo
-    else:
-        pair_a, pair_plate = pairs_ap[:, 0], pairs_ap[:, 1]
-    first_pair = np.searchsorted(pair_a, np.arange(A))
-    k_code = pair_of_row - first_pair[a_code]
-    return k_code, pair_a.astype(np.int64), pair_plate.astype(np.int64)
+        a = alignments[j]
+        if fail[j] == 0:
+            raise meta.error(f"alignment {a.id} has {n_plates[j]} plate(s) in {pt.name}: at "
+                             "least two are needed for the precision of the plate mean",
+                             "id", "alignment", j)
+        if fail[j] == 1:
+            k = int(no_target[np.searchsorted(no_target, pairs["first"][j])]
+                    - pairs["first"][j])
+            first = int(np.flatnonzero((a_code == j) & (k_code == k))[0])
+            raise pt.error(f"plate {plates[j][k]} of {a.id} has no pointing on the target "
+                           f"'{a.target}' (the origin of image coordinates)", first, "id")
+        g = int(unpointed[np.searchsorted(ap[0][unpointed], j)])
+        what = "control" if ap[2][g] == ROLE_CONTROL else "benchmark"
+        raise bt.error(f"{what} '{bm.id[ap[1][g]]}' is photographed in {a.id} but has no "
+                       f"pointings in {pt.name}", int(ap[1][g]), "alignment")
+    return plates
 
 
 # ---- helpers ----------------------------------------------------------------------------

@@ -8,6 +8,7 @@ key alignment[0].target: ...``) and :func:`get_value` reads a typed key.
 import datetime as _dt
 import os
 import re
+import sys
 
 from .errors import SurveyError
 
@@ -15,9 +16,19 @@ __all__ = ["TomlText", "Meta", "get_value", "load_toml", "iso_date"]
 
 
 class TomlText:
+    """The survey file's text, for the line numbers of its messages (split into
+    lines on the first message only)."""
+
     def __init__(self, path, text):
         self.path = path
-        self.lines = text.splitlines()
+        self.text = text
+        self._lines = None
+
+    @property
+    def lines(self):
+        if self._lines is None:
+            self._lines = self.text.splitlines()
+        return self._lines
 
     def line_of(self, key, section=None, index=0):
         """1-based line of ``key =`` inside the ``index``-th ``[section]``/``[[section]]``."""
@@ -145,8 +156,10 @@ def plain_toml(text):
         return None                       # a line beyond the subset
     root, arrays = {}, set()
     current = root
+    intern = sys.intern              # one str per key name, not one per line
     for aot, table, key, string, real, integer, boolean, array in lines:
         if key:
+            key = intern(key)
             if key in current:
                 return None
             if string:

@@ -96,9 +96,13 @@ class TextCodes:
     Parameters
     ----------
     codes : array_like of int
-        One per row, an index into ``labels``.
+        One per row, an index into ``labels`` (kept as int32 when given so,
+        else int64).
     labels : sequence of str or None
         The cell texts as read (None: an empty cell); repeats are allowed.
+    in_order : bool
+        The labels are distinct, all used, in order of first appearance (what
+        :meth:`RawTable.factorized` returns; the CSV reader makes them so).
 
     Examples
     --------
@@ -106,14 +110,15 @@ class TextCodes:
     ['B', 'F', 'B']
     """
 
-    __slots__ = ("codes", "labels")
+    __slots__ = ("codes", "labels", "in_order")
 
-    def __init__(self, codes, labels):
+    def __init__(self, codes, labels, in_order=False):
         codes = np.asarray(codes)
         if codes.size and codes.dtype.kind not in "iu":
             raise ValueError("codes must be integers, got %s" % codes.dtype)
-        self.codes = codes.astype(np.int64).ravel()
+        self.codes = codes.astype(np.int32 if codes.dtype == np.int32 else np.int64).ravel()
         self.labels = list(labels)
+        self.in_order = in_order
         if self.codes.size and (self.codes.min() < 0 or self.codes.max() >= len(self.labels)):
             raise ValueError("a code outside the labels")
 
@@ -320,11 +325,14 @@ class RawTable:
 
     def factorized(self, column, required=True):
         """:meth:`strings` as (distinct values in order of first appearance,
-        int64 code per record): ``strings(column) == uniq[codes]``."""
+        int code per record): ``strings(column) == uniq[codes]``."""
         codes = self._texts.get(self._index.get(column, -1))
         if codes is None:
             return factorize(self.strings(column, required))
-        merged_labels, label_code = factorize(self._stripped_labels(codes, column, required))
+        stripped = self._stripped_labels(codes, column, required)
+        if codes.in_order and len(set(stripped)) == len(stripped):
+            return stripped, codes.codes
+        merged_labels, label_code = factorize(stripped)
         merged = label_code[codes.codes] if len(label_code) else codes.codes
         used, first = np.unique(merged, return_index=True)
         order = used[np.argsort(first, kind="stable")]
@@ -454,7 +462,17 @@ class _CsvTable(RawTable):
 
     The text of a number column (``raw``, ``strings``, ``rows``, the cell
     quoted in a message) comes from the careful reader, read on first need.
+    A number column without empty cells is handed over as it is (no copy of
+    millions of numbers; the table made it and keeps no other use for it).
+    It stays writeable: numpy copies read-only arrays in ``bincount`` and the
+    like.
     """
+
+    def floats(self, column, required=True, allow_empty=False):
+        a = self._arrays.get(self._index.get(column, -1))
+        if a is None or isinstance(a, np.ma.MaskedArray):
+            return super().floats(column, required, allow_empty)
+        return a
 
     def _cells(self, j):
         if self._columns[j] is None and j in self._arrays:
@@ -497,7 +515,8 @@ def _read_fast(path, name, numbers):
             return None
     except _GiveUp:
         return None
-    table = _CsvTable.from_columns(name, list(zip(header, columns)), np.arange(2, n + 2))
+    rows = np.arange(2, n + 2, dtype=np.int32 if n < 2 ** 31 - 2 else np.int64)
+    table = _CsvTable.from_columns(name, list(zip(header, columns)), rows)
     table._path = path
     return table if _no_blank_rows(table, kinds, n) else None
 
@@ -612,15 +631,17 @@ def _run_heads(c):
 
 
 def _text_column(runs, number, n):
-    """TextCodes of a text column from its runs; a number column with empty cells
-    (``number``) as floats, masked where empty."""
+    """TextCodes of a text column from its runs (labels in order of first
+    appearance); a number column with empty cells (``number``) as floats, masked
+    where empty."""
     heads = np.concatenate([h for h, _ in runs]) if runs else np.zeros(0, "S8")
     lens = np.concatenate([r for _, r in runs]) if runs else np.zeros(0, np.int64)
-    uniq, inv = np.unique(heads, return_inverse=True)
-    codes = np.repeat(inv.ravel(), lens)
+    first, head_code = _distinct(heads)
+    uniq = heads[first]
+    codes = np.repeat(head_code.astype(np.int32 if len(uniq) < 2 ** 31 else np.int64), lens)
     labels = [b.decode("utf-8") for b in uniq.tolist()]
     if not number:
-        return TextCodes(codes, labels)
+        return TextCodes(codes, labels, in_order=True)
     empty = np.array([not s.strip() for s in labels], dtype=bool)
     values = np.full(len(uniq), np.nan)
     if (~empty).any():
@@ -628,6 +649,28 @@ def _text_column(runs, number, n):
     if not np.isfinite(values[~empty]).all():
         raise _GiveUp
     return np.ma.masked_array(values[codes], mask=empty[codes])
+
+
+def _distinct(heads):
+    """(index of the first of each distinct value, in order of first appearance;
+    the code of every value) of a fixed-width bytes array, compared as 64-bit words."""
+    if not len(heads):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    words = np.ascontiguousarray(heads).view(np.uint64).reshape(len(heads), -1)
+    if words.shape[1] == 1:
+        _, first, inv = np.unique(words[:, 0], return_index=True, return_inverse=True)
+        inv = inv.ravel()
+    else:
+        order = np.lexsort(words.T[::-1])          # stable: equal values by row
+        w = words[order]
+        new = np.concatenate(([True], (w[1:] != w[:-1]).any(axis=1)))
+        inv = np.empty(len(heads), np.int64)
+        inv[order] = np.cumsum(new) - 1
+        first = order[new]
+    rank = np.argsort(first, kind="stable")
+    remap = np.empty(len(first), np.int64)
+    remap[rank] = np.arange(len(first))
+    return first[rank], remap[inv]
 
 
 def _no_blank_rows(table, kinds, n):

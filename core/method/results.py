@@ -11,7 +11,7 @@ import numpy as np
 
 from . import frames
 from .geometry import Geometry
-from .table_text import csv_text
+from .table_text import csv_bytes, csv_text
 from ..input.model import ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET
 from ..input.tables import lookup_codes
 
@@ -74,6 +74,11 @@ class Results:
         time (:func:`.table_text.csv_text`)."""
         names = self.names
         return csv_text(names, [self.columns[n] for n in names], decimals, INT_COLUMNS)
+
+    def to_csv_bytes(self, decimals=4):
+        """:meth:`to_csv_text` as UTF-8 bytes, what results.csv receives."""
+        names = self.names
+        return csv_bytes(names, [self.columns[n] for n in names], decimals, INT_COLUMNS)
 
     # ---- construction ----------------------------------------------------
     @classmethod

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-__all__ = ["csv_text", "fixed_cell", "fixed_column"]
+__all__ = ["csv_text", "csv_bytes", "fixed_cell", "fixed_column"]
 
 _ROWS = 1 << 15           # rows formatted at a time (bounds the byte matrices)
 
@@ -174,13 +174,18 @@ def csv_text(names, columns, decimals=4, int_columns=()):
     str
         The same text as :func:`reference_csv_text`.
     """
+    return csv_bytes(names, columns, decimals, int_columns).decode("utf-8")
+
+
+def csv_bytes(names, columns, decimals=4, int_columns=()):
+    """:func:`csv_text` encoded as UTF-8 (what a file receives; no copy as str)."""
     try:
-        return _matrix_text(names, columns, decimals, int_columns)
+        return _matrix_bytes(names, columns, decimals, int_columns)
     except _NulInText:
-        return reference_csv_text(names, columns, decimals, int_columns)
+        return reference_csv_text(names, columns, decimals, int_columns).encode("utf-8")
 
 
-def _matrix_text(names, columns, decimals, int_columns):
+def _matrix_bytes(names, columns, decimals, int_columns):
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow(names)
     n = len(columns[0]) if columns else 0
@@ -193,8 +198,9 @@ def _matrix_text(names, columns, decimals, int_columns):
             sep = ord(",") if j < len(names) - 1 else ord("\n")
             mats.append(np.full((hi - lo, 1), sep, np.uint8))
         m = np.hstack(mats).ravel()
+        del mats
         chunks.append(m[m != 0].tobytes())
-    return b"".join(chunks).decode("utf-8")
+    return b"".join(chunks)
 
 
 def reference_csv_text(names, columns, decimals=4, int_columns=()):

@@ -161,7 +161,7 @@ def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
     """Stage the outputs of one format; return their names."""
     from . import gpkg as G
     if fmt == "csv":
-        batch.write("results.csv", results.to_csv_text())
+        batch.write("results.csv", results.to_csv_bytes())
         return ["results.csv"]
     if fmt == "gpkg":
         from .styles import qml
