@@ -221,3 +221,121 @@ def test_taped_control_contradicting_geodesy_is_reported(survey, capsys):
                  "--format", "csv", "--no-pictures"]) == 0
     out = capsys.readouterr()
     assert "control 'R2': taped along shift 25.00 mm differs" in out.out + out.err
+
+
+# ---------------------------------------------------------------------------
+# values that can only be typing errors, through every output stage
+
+STAGES = [["--format", "csv", "--no-pictures"], ["--format", "gpkg", "--no-pictures"],
+          ["--format", "geojson", "--no-pictures"], ["--format", "shp", "--no-pictures"],
+          ["--format", "csv"], ["--format", "csv,gpkg", "--method", "adjusted"],
+          ["--format", "csv", "--method", "paper"]]
+
+
+def _cell(path, row, column, value):
+    t = rows(path)
+    t[row][t[0].index(column)] = value
+    write(path, t)
+
+
+def _every_plate_of(path, bid, column, value):
+    t = rows(path)
+    j, k = t[0].index("id"), t[0].index(column)
+    for r in t[1:]:
+        if r[j] == bid:
+            r[k] = value
+    write(path, t)
+
+
+def _swap_E_N(path, row):
+    t = rows(path)
+    e, n = t[0].index("E_m"), t[0].index("N_m")
+    t[row][e], t[row][n] = t[row][n], t[row][e]
+    write(path, t)
+
+
+def _behind_the_camera(path):
+    # R3 (A1, station R1 at row 2) mirrored through R1: 40 m behind the camera
+    t = rows(path)
+    e, n = t[0].index("E_m"), t[0].index("N_m")
+    r1, r3 = t[1], t[3]
+    for c in (e, n):
+        r3[c] = f"{2 * float(r1[c]) - float(r3[c]):.3f}"
+    write(path, t)
+
+
+IMPLAUSIBLE = [
+    ("E 1e308", lambda s: _cell(s / "benchmarks.csv", 3, "E_m", "1e308"),
+     ("benchmarks.csv", "row 4", "column E_m", "fits no projected CRS")),
+    ("pseudo-parallax 250 mm on every plate", lambda s: _every_plate_of(
+        s / "parallaxes.csv", "R4", "px_mm", "250.0"),
+     ("parallaxes.csv", "column px_mm", "off the current plate")),
+    ("x off the plate", lambda s: _cell(s / "parallaxes.csv", 40, "x_mm", "120.0"),
+     ("parallaxes.csv", "row 41", "column x_mm", "off the plate")),
+    ("pz off the plate", lambda s: _cell(s / "parallaxes.csv", 41, "pz_mm", "-180.0"),
+     ("parallaxes.csv", "row 42", "column pz_mm", "off the current plate")),
+    ("px larger than the plate (x empty)", lambda s: (
+        _cell(s / "parallaxes.csv", 42, "x_mm", ""),
+        _cell(s / "parallaxes.csv", 42, "px_mm", "190.0")),
+     ("parallaxes.csv", "row 43", "column px_mm", "larger than the 180 x 130 mm plate")),
+    ("H 1e308", lambda s: _cell(s / "benchmarks.csv", 5, "H_m", "1e308"),
+     ("benchmarks.csv", "row 6", "column H_m", "off the Earth's surface")),
+    ("E and N swapped", lambda s: _swap_E_N(s / "benchmarks.csv", 6),
+     ("benchmarks.csv", "row 7", "column E_m", "outside the area of use of EPSG:32635")),
+    ("E 5e7 (no place on Earth)", lambda s: _cell(s / "benchmarks.csv", 7, "E_m", "5e7"),
+     ("benchmarks.csv", "row 8", "column E_m", "no place on Earth")),
+    ("a geodetic shift of 10 km", lambda s: _cell(s / "geodetic.csv", 2, "dN_mm", "1e7"),
+     ("geodetic.csv", "row 3", "column dN_mm", "beyond any plate")),
+    ("a geodetic standard error of 0", lambda s: _cell(s / "geodetic.csv", 3, "m_H_mm", "0"),
+     ("geodetic.csv", "row 4", "column m_H_mm", "standard error of 0")),
+    ("a taping standard error of 0", lambda s: _cell(s / "taping.csv", 4, "m_along_mm", "0.0"),
+     ("taping.csv", "row 5", "column m_along_mm", "standard error of 0")),
+    ("a taped shift of 5 km", lambda s: _cell(s / "taping.csv", 2, "d_along_mm", "5e6"),
+     ("taping.csv", "row 3", "column d_along_mm", "beyond any plate")),
+    ("grid_scale 0", lambda s: edit_toml(s / "survey.toml", 'method = "rigorous"',
+                                         'method = "rigorous"\ngrid_scale = 0'),
+     ("survey.toml", "options[0].grid_scale", "within 1 % of 1")),
+    ("a plate format of one number", lambda s: edit_toml(
+        s / "survey.toml", "focal_length_mm = 190.0",
+        "focal_length_mm = 190.0\nplate_format_mm = [180]"),
+     ("survey.toml", "camera[0].plate_format_mm", "width and height")),
+    ("a benchmark behind the camera", lambda s: _behind_the_camera(s / "benchmarks.csv"),
+     ("benchmarks.csv", "row 4", "column E_m", "behind")),
+]
+
+
+@pytest.mark.parametrize("what,damage,expect", IMPLAUSIBLE, ids=[c[0] for c in IMPLAUSIBLE])
+def test_implausible_values_refused_by_every_output_stage(survey, capsys, what, damage,
+                                                          expect):
+    damage(survey)
+    out = survey.parent / "out"
+    messages = set()
+    for stage in STAGES:
+        status = main(["run", str(survey / "survey.toml"), "-o", str(out)] + stage)
+        err = capsys.readouterr().err.strip()
+        assert status == 2, (stage, err)
+        assert len(err.splitlines()) == 1 and "Traceback" not in err, (stage, err)
+        for e in expect:
+            assert e in err, (stage, e, err)
+        assert not out.exists() or not any(out.iterdir()), ("written", stage)
+        messages.add(err)
+    assert len(messages) == 1, messages       # the same line whatever is written
+
+
+def test_implausible_value_in_a_process_exits_2_without_traceback(survey):
+    _cell(survey / "benchmarks.csv", 3, "E_m", "1e308")
+    p = subprocess.run([sys.executable, "-m", "profileshift", "run", str(survey / "survey.toml"),
+                        "-o", str(survey.parent / "out")], capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
+    assert "benchmarks.csv, row 4, column E_m" in p.stderr
+
+
+def test_the_plate_format_sets_the_bound(survey, capsys):
+    """x of 85 mm fits the default 180 mm plate, not a declared 150 mm one."""
+    _cell(survey / "parallaxes.csv", 40, "x_mm", "85.0")
+    assert main(["run", str(survey / "survey.toml"), "-o", str(survey.parent / "ok"),
+                 "--format", "csv", "--no-pictures", "-q"]) == 0
+    edit_toml(survey / "survey.toml", "focal_length_mm = 190.0",
+              "focal_length_mm = 190.0\nplate_format_mm = [150, 130]")
+    run_bad(survey, capsys, "parallaxes.csv", "row 41", "column x_mm", "80 mm",
+            "150 x 130 mm plate")

@@ -11,8 +11,8 @@ import numpy as np
 from .errors import SurveyError
 from .gridscale import add_crs_lineage, alignment_sites, combined_factor
 
-__all__ = ["check_projected_metres", "check_survey_crs", "site_factors", "site_report",
-           "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage"]
+__all__ = ["check_projected_metres", "check_survey_crs", "check_area_of_use", "site_factors",
+           "site_report", "site_lonlat", "survey_grid_scale", "add_survey_crs_lineage"]
 
 
 def _pyproj():
@@ -114,6 +114,51 @@ def check_survey_crs(crs, E, N, where=None):
     return check_projected_metres(crs, where, ll)
 
 
+def check_area_of_use(crs, E, N, table=None, rows=None):
+    """Every point (E, N) near the CRS's area of use, or SurveyError at the first not.
+
+    "Near": within half the area's extent of it (1 to 5 degrees), so that a
+    survey across a UTM zone's edge stays in one zone; coordinates beyond that,
+    or that map to no place on Earth, can only be a typing error or the wrong CRS.
+
+    Parameters
+    ----------
+    crs : str
+    E, N : array_like
+        Grid coordinates, m.
+    table : str, optional
+        The benchmarks table's name for the message.
+    rows : array_like of int, optional
+        The row numbers of the points in it.
+    """
+    pyproj = _pyproj()
+    c = pyproj.CRS.from_user_input(crs)
+    area = c.area_of_use
+    E, N = np.asarray(E, float), np.asarray(N, float)
+    if area is None or not E.size:
+        return
+    w, s, e, n = area.bounds
+    width = (e - w) % 360.0 or 360.0
+    mx, my = min(max(1.0, 0.5 * width), 5.0), min(max(1.0, 0.5 * (n - s)), 5.0)
+    tr = pyproj.Transformer.from_crs(c, c.geodetic_crs, always_xy=True)
+    with np.errstate(invalid="ignore", over="ignore"):
+        lon, lat = (np.asarray(v, float) for v in tr.transform(E, N))
+        off_lon = ~(((lon - (w - mx)) % 360.0) <= width + 2 * mx) & (width + 2 * mx < 360.0)
+        off_lon |= ~np.isfinite(lon)
+        off_lat = ~((lat >= s - my) & (lat <= n + my))
+    bad = np.flatnonzero(off_lon | off_lat)
+    if not bad.size:
+        return
+    i = int(bad[0])
+    where = (f"lon {lon[i]:.2f}, lat {lat[i]:.2f}" if np.isfinite(lon[i]) and np.isfinite(lat[i])
+             else "no place on Earth")
+    raise SurveyError(
+        f"{E[i]:g}, {N[i]:g} ({where}) is outside the area of use of {crs} ({c.name}: "
+        f"{w:g} to {e:g} deg E, {s:g} to {n:g} deg N): expected the site's coordinates in "
+        "that CRS", table, None if rows is None else int(np.asarray(rows)[i]),
+        "E_m" if off_lon[i] else "N_m")
+
+
 def site_report(crs, E, N, H=None):
     """CRS facts at the centre of the site, for the lineage and ``--verbose``.
 
@@ -158,9 +203,16 @@ def survey_grid_scale(survey):
     bm = survey.benchmarks
     check_survey_crs(survey.crs, bm.E, bm.N,
                      (os.path.basename(survey.source), _crs_line(survey), "crs"))
+    check_area_of_use(survey.crs, bm.E, bm.N, survey.table_names.get("benchmarks"), bm.rows)
     if survey.options.get("grid_scale") is not None:
         return float(survey.options["grid_scale"])
     k = site_factors(survey.crs, *alignment_sites(survey))["combined"]
+    bad = np.flatnonzero(~(np.asarray(k) > 0) | ~np.isfinite(k))
+    if bad.size:   # the site inside the area of use, yet no factor: say so
+        raise SurveyError(f"the combined grid factor of {survey.crs} at the site is "
+                          f"{float(k[bad[0]]):g}: expected a positive number; give "
+                          "[options] grid_scale or a CRS made for the site",
+                          os.path.basename(survey.source), _crs_line(survey), "crs")
     return k if survey.alignments else float(k[0])
 
 

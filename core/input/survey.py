@@ -33,6 +33,18 @@ from .tables import first_rows, lookup_codes, read_csv_table
 
 __all__ = ["read_survey", "build_survey", "NUMBER_COLUMNS"]
 
+#: Default ``[camera] plate_format_mm``: width (across, x) and height (up, z) of the
+#: plate, mm -- the 13 x 18 cm plate of the Zeiss Photheo 19/1318, landscape.
+PLATE_FORMAT_MM = (180.0, 130.0)
+#: Room beyond the plate's edge for the comparator's zero and the aiming of the camera.
+PLATE_MARGIN_MM = 5.0
+#: Coordinates beyond this (m) fit no projected CRS in metres.
+COORDINATE_LIMIT_M = 1e8
+#: Heights (m) of the Earth's surface, with room: from below the Dead Sea to above Everest.
+HEIGHT_RANGE_M = (-1000.0, 9000.0)
+#: A shift between two series larger than this (mm) is beyond any plate: a typing error.
+SHIFT_LIMIT_MM = 1e6
+
 #: The number columns of each table (read in C by the fast CSV route).
 NUMBER_COLUMNS = {
     "benchmarks": ("E_m", "N_m", "H_m"),
@@ -98,7 +110,7 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS):
     return tables, paths
 
 
-def build_survey(data, tables, source="", meta=None):
+def build_survey(data, tables, source="", meta=None, exact=False):
     """Validate metadata and tables into a :class:`Survey`.
 
     Parameters
@@ -110,6 +122,9 @@ def build_survey(data, tables, source="", meta=None):
         Keys ``benchmarks``, ``geodetic``, ``taping``, ``parallaxes``.
     source : str
         Name of the survey used in messages.
+    exact : bool
+        Allow standard errors of zero (exact shifts): a planning model may
+        assume them; measured shifts always have a positive standard error.
     """
     meta = meta or Meta(data, os.path.basename(source) or "survey", None)
     head = _survey_head(meta, data, source)
@@ -118,7 +133,7 @@ def build_survey(data, tables, source="", meta=None):
     profiles = _profiles(meta, data, bm, bindex, bt)
     alignments, acode = _alignments(meta, data, bm, bindex, bt, profiles, head["f"])
     ap = _alignment_points(alignments, bm, bindex, bt, acode)
-    geo = _geodetic(meta, tables["geodetic"], alignments, bindex, bt)
+    geo = _geodetic(meta, tables["geodetic"], alignments, bindex, bt, exact)
     names = {k: t.name for k, t in tables.items()}
     if not alignments:
         e, z = np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -126,8 +141,9 @@ def build_survey(data, tables, source="", meta=None):
         return Survey(head["name"], head["crs"], head["epochs"], head["f"], tuple(profiles), (),
                       bm, geo, Taping(e, z, z), empty_p, head["tol"], head["method"], (), e, e,
                       e, source=str(source), table_names=names, options=dict(head["options"]))
-    tap = _taping(tables["taping"], bm, bindex, bt, ap)
-    poi, plates = _pointings(meta, tables["parallaxes"], alignments, bm, bindex, bt, ap)
+    tap = _taping(tables["taping"], bm, bindex, bt, ap, exact)
+    poi, plates = _pointings(meta, tables["parallaxes"], alignments, bm, bindex, bt, ap,
+                             head["plate_format"])
     return Survey(head["name"], head["crs"], head["epochs"], head["f"], tuple(profiles),
                   tuple(alignments), bm, geo, tap, poi, head["tol"], head["method"],
                   tuple(plates), ap[0], ap[1], ap[2], source=str(source), table_names=names,
@@ -171,7 +187,27 @@ def _survey_head(meta, data, source):
     if method not in METHODS:
         raise meta.error(f"method must be one of {', '.join(METHODS)}, got {method!r}",
                          "method", "options")
-    return dict(name=name, crs=crs, epochs=epochs, f=f, tol=tol, method=method, options=opts)
+    k = opts.get("grid_scale")
+    if k is not None:
+        k = get_value(meta, opts, "grid_scale", float, "options")
+        if not 0.99 <= k <= 1.01:
+            raise meta.error(f"grid_scale {k} is not a combined grid factor: expected a "
+                             "number within 1 % of 1 (e.g. 0.9996)", "grid_scale", "options")
+    return dict(name=name, crs=crs, epochs=epochs, f=f, tol=tol, method=method, options=opts,
+                plate_format=_plate_format(meta, cam))
+
+
+def _plate_format(meta, cam):
+    """``[camera] plate_format_mm``: width and height of the plate, mm."""
+    if "plate_format_mm" not in cam:
+        return PLATE_FORMAT_MM
+    v = cam["plate_format_mm"]
+    if (not isinstance(v, list) or len(v) != 2
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+            or not all(10.0 <= x <= 1000.0 for x in v)):
+        raise meta.error(f"plate_format_mm must be the plate's width and height in mm, "
+                         f"e.g. [180, 130]; got {v!r}", "plate_format_mm", "camera")
+    return float(v[0]), float(v[1])
 
 
 # ---- benchmarks and profiles ------------------------------------------------------------
@@ -187,7 +223,26 @@ def _benchmarks(bt):
     bm = Benchmarks(ids, bt.strings("profile"), bt.strings("alignment", required=False),
                     bt.floats("E_m"), bt.floats("N_m"), bt.floats("H_m"),
                     bt.extra_columns(set(BENCHMARK_COLUMNS)), bt.row_numbers)
+    lo, hi = HEIGHT_RANGE_M
+    _first_implausible(bt, [
+        ("E_m", np.abs(bm.E) > COORDINATE_LIMIT_M, lambda i: (
+            f"{bm.E[i]:g} m fits no projected CRS in metres: a typing error?")),
+        ("N_m", np.abs(bm.N) > COORDINATE_LIMIT_M, lambda i: (
+            f"{bm.N[i]:g} m fits no projected CRS in metres: a typing error?")),
+        ("H_m", (bm.H < lo) | (bm.H > hi), lambda i: (
+            f"a height of {bm.H[i]:g} m is off the Earth's surface (expected {lo:g} to "
+            f"{hi:g} m)"))])
     return bm, bindex
+
+
+def _first_implausible(table, checks):
+    """The message of the first row (then the first check) whose value cannot be;
+    ``checks`` are (column, bad rows mask, message of row i)."""
+    first = [(int(np.argmax(bad)), j) for j, (_, bad, _) in enumerate(checks) if bad.any()]
+    if first:
+        i, j = min(first)
+        column, _, message = checks[j]
+        raise table.error(message(i), i, column)
 
 
 def _profiles(meta, data, bm, bindex, bt):
@@ -343,7 +398,7 @@ def _alignment_points(alignments, bm, bindex, bt, acode):
 GEODETIC_COLUMNS = ("id", "dE_mm", "dN_mm", "dH_mm", "m_plan_mm", "m_H_mm")
 
 
-def _geodetic(meta, gt, alignments, bindex, bt):
+def _geodetic(meta, gt, alignments, bindex, bt, exact=False):
     """The geodetic shifts: one row per benchmark at most; every station, target and
     control has one."""
     gt.require(*GEODETIC_COLUMNS)
@@ -356,6 +411,12 @@ def _geodetic(meta, gt, alignments, bindex, bt):
         bad = np.flatnonzero(arr < 0)
         if bad.size:
             raise gt.error("a standard error cannot be negative", bad[0], col)
+    _first_implausible(gt, [(c, np.abs(v) > SHIFT_LIMIT_MM, _too_far(v))
+                            for c, v in (("dE_mm", geo.dE), ("dN_mm", geo.dN),
+                                         ("dH_mm", geo.dH))]
+                       + ([] if exact else [(c, v == 0, _zero_error)
+                                            for c, v in (("m_plan_mm", geo.m_plan),
+                                                         ("m_H_mm", geo.m_H))]))
     have_geo = set(g_ids.tolist())
     for j, a in enumerate(alignments):
         for key, v in (("station", a.station), ("target", a.target)):
@@ -369,7 +430,17 @@ def _geodetic(meta, gt, alignments, bindex, bt):
     return geo
 
 
-def _taping(tt, bm, bindex, bt, ap):
+def _too_far(v):
+    return lambda i: (f"a shift of {v[i]:g} mm ({abs(v[i]) / 1e6:g} km) between two series "
+                      "is beyond any plate: a typing error?")
+
+
+def _zero_error(i):
+    return ("a standard error of 0: no measurement is exact, and the significance test "
+            "divides by it (expected the precision of the measurement, e.g. 0.5)")
+
+
+def _taping(tt, bm, bindex, bt, ap, exact=False):
     """The taped along-line shifts: one row per benchmark at most; every
     photographed benchmark (not the controls) has one."""
     tt.require("id", "d_along_mm")
@@ -381,6 +452,9 @@ def _taping(tt, bm, bindex, bt, ap):
     bad = np.flatnonzero(tap.m_along < 0)
     if bad.size:
         raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
+    _first_implausible(tt, [("d_along_mm", np.abs(tap.d_along) > SHIFT_LIMIT_MM,
+                             _too_far(tap.d_along))]
+                       + ([] if exact else [("m_along_mm", tap.m_along == 0, _zero_error)]))
     tapped = np.zeros(len(bm), dtype=bool)
     tapped[t_b] = True
     ap_b, ap_r = ap[1], ap[2]
@@ -397,7 +471,7 @@ def _taping(tt, bm, bindex, bt, ap):
 PASSES = {"F": True, "B": False, "f": True, "b": False}
 
 
-def _pointings(meta, pt, alignments, bm, bindex, bt, ap):
+def _pointings(meta, pt, alignments, bm, bindex, bt, ap, plate_format=PLATE_FORMAT_MM):
     """The parallaxes table as :class:`Pointings`, and per alignment its sorted
     plate numbers."""
     pt.require("alignment", "plate", "id", "pass", "px_mm", "pz_mm")
@@ -409,6 +483,7 @@ def _pointings(meta, pt, alignments, bm, bindex, bt, ap):
     px, pz = pt.floats("px_mm"), pt.floats("pz_mm")
     x = pt.floats("x_mm", required=False, allow_empty=True)
     z = pt.floats("z_mm", required=False, allow_empty=True)
+    _on_the_plate(pt, plate_format, x, z, px, pz)
     al_index = {a.id: j for j, a in enumerate(alignments)}
     a_code = _label_values(pt, p_al, al_index, "alignment", lambda v: (
         f"unknown alignment '{v}' (declared: {', '.join(al_index)})"))[p_al[1]]
@@ -426,6 +501,40 @@ def _pointings(meta, pt, alignments, bm, bindex, bt, ap):
     # the grouping key (key2) is left to the reduction: a survey of millions of
     # pointings then holds one array fewer while the reduction works
     return Pointings(g_code, k_code, fwd, x, z, px, pz, pt.row_numbers), plates
+
+
+def _on_the_plate(pt, plate_format, x, z, px, pz):
+    """Every image on its plate (docs/method.md, "Images on the plate").
+
+    Across, x is measured from the image of O, which is on the optical axis (the
+    camera is aimed at O): the reference image x and the current one x + px lie
+    within half the plate's width.  Up, the image of O lies anywhere on the plate
+    (10-20 mm below its centre on a sloping line), so z and z + pz lie within the
+    plate's height.  Where x (z) is empty, px (pz) is at most the width (height).
+    Each with PLATE_MARGIN_MM for the comparator's zero and the aiming."""
+    w, h = plate_format
+    m = PLATE_MARGIN_MM
+    size = f"{w:g} x {h:g} mm plate ([camera] plate_format_mm)"
+    with np.errstate(invalid="ignore"):
+        cur_x, cur_z = x + px, z + pz
+        nx, nz = np.isnan(x), np.isnan(z)
+        _first_implausible(pt, [
+            ("x_mm", np.abs(x) > w / 2 + m, lambda i: (
+                f"x {x[i]:g} mm is off the plate: the image of a point lies within "
+                f"{w / 2 + m:g} mm of the image of O across a {size}")),
+            ("px_mm", np.abs(cur_x) > w / 2 + m, lambda i: (
+                f"x_mm + px_mm = {cur_x[i]:g} mm is off the current plate: the image of a "
+                f"point lies within {w / 2 + m:g} mm of the image of O across a {size}")),
+            ("px_mm", nx & (np.abs(px) > w + m), lambda i: (
+                f"a pseudo-parallax of {px[i]:g} mm is larger than the {size}")),
+            ("z_mm", np.abs(z) > h + m, lambda i: (
+                f"z {z[i]:g} mm is off the plate: the image of a point lies within "
+                f"{h + m:g} mm of the image of O up a {size}")),
+            ("pz_mm", np.abs(cur_z) > h + m, lambda i: (
+                f"z_mm + pz_mm = {cur_z[i]:g} mm is off the current plate: the image of a "
+                f"point lies within {h + m:g} mm of the image of O up a {size}")),
+            ("pz_mm", nz & (np.abs(pz) > h + m), lambda i: (
+                f"a pseudo-parallax of {pz[i]:g} mm is larger than the {size}"))])
 
 
 def _label_values(table, factorized, index, column, message):

@@ -389,6 +389,55 @@ class RawTable:
                              bad[0], column)
         return x.astype(np.int64)
 
+    def take(self, rows):
+        """The records ``rows`` (0-based, in that order) as a table with the same
+        typed access and messages (their own row numbers)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        numbers = self.row_numbers[rows]
+        if self._columns is None:
+            return RawTable(self.name, self.header, [self._rows[i] for i in rows.tolist()],
+                            numbers)
+        columns = []
+        for j, h in enumerate(self.header):
+            if j in self._arrays:
+                columns.append((h, self._arrays[j][rows]))
+            elif j in self._texts:
+                t = self._texts[j]
+                columns.append((h, TextCodes(t.codes[rows], t.labels)))
+            else:
+                cells = self._columns[j]
+                columns.append((h, [cells[i] for i in rows.tolist()]))
+        sub = type(self).from_columns(self.name, columns, numbers)
+        sub._taken_from(self, rows)
+        return sub
+
+    def _taken_from(self, table, rows):
+        """Hook: a table made by :meth:`take` from ``table``."""
+
+    def with_column(self, column, cells):
+        """The table with the cells of ``column`` replaced (a list or TextCodes)."""
+        j = self._index[column]
+        if self._columns is None:
+            rows = [list(r) for r in self._rows]
+            values = cells.tolist() if isinstance(cells, TextCodes) else list(cells)
+            for r, v in zip(rows, values):
+                if j < len(r):
+                    r[j] = v
+            return RawTable(self.name, self.header, rows, self.row_numbers)
+        columns = []
+        for k, h in enumerate(self.header):
+            if k == j:
+                columns.append((h, cells))
+            elif k in self._arrays:
+                columns.append((h, self._arrays[k]))
+            elif k in self._texts:
+                columns.append((h, self._texts[k]))
+            else:
+                columns.append((h, self._columns[k]))
+        sub = type(self).from_columns(self.name, columns, self.row_numbers)
+        sub._taken_from(self, np.arange(len(self)))
+        return sub
+
     def extra_columns(self, known):
         """Columns beyond ``known``, as str arrays (carried to the outputs)."""
         return {c: self.strings(c, required=False) for c in self.header
@@ -474,13 +523,23 @@ class _CsvTable(RawTable):
             return super().floats(column, required, allow_empty)
         return a
 
+    _origin = None            # rows of the file, for a table taken from another
+
     def _cells(self, j):
         if self._columns[j] is None and j in self._arrays:
             careful = self.__dict__.get("_careful")
             if careful is None:
                 careful = self._careful = _read_careful(self._path, self.name)
-            self._columns[j] = [r[j] if j < len(r) else None for r in careful.rows]
+            rows = careful.rows
+            if self._origin is not None:
+                rows = [rows[i] for i in self._origin.tolist()]
+            self._columns[j] = [r[j] if j < len(r) else None for r in rows]
         return super()._cells(j)
+
+    def _taken_from(self, table, rows):
+        self._path = table._path
+        self._careful = table.__dict__.get("_careful")
+        self._origin = rows if table._origin is None else table._origin[rows]
 
 
 class _GiveUp(Exception):

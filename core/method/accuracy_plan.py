@@ -119,7 +119,8 @@ def plan(focal_length_mm, station, target, E, N, H, *, instrument_height_m=1.5,
             "options": {"pass_tolerance_mm": 1.0, "method": method,
                         "parallax_sigma_mm": float(sigma_parallax_mm)}}
     survey = build_survey(meta, {"benchmarks": bench, "geodetic": geod, "taping": tap,
-                                 "parallaxes": parallaxes}, source="accuracy plan")
+                                 "parallaxes": parallaxes}, source="accuracy plan",
+                          exact=True)   # a plan may assume exact geodesy
     res = reduce_survey(survey, grid_scale=grid_scale)
     mp_dX = np.array(res.columns["mp_dX_mm"][2:], dtype=float)
     mp_dZ = np.array(res.columns["mp_dZ_mm"][2:], dtype=float)
