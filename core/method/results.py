@@ -270,7 +270,8 @@ COVARIANCE_COLUMNS = [
 
 def _covariance_columns(out, shot, cov, grows, k_row, p_row, common):
     """Full covariances: alignment frame (X across, Y along, Z up, ground), map (grid),
-    common line (ground).  Geodetic rows get their diagonal geodetic covariance."""
+    common line (ground).  Geodetic rows (stations, targets, controls) get their
+    diagonal geodetic covariance in every frame they have."""
     nb = len(out["id"])
     for c in COVARIANCE_COLUMNS:
         out[c] = np.full(nb, np.nan)
@@ -290,11 +291,19 @@ def _covariance_columns(out, shot, cov, grows, k_row, p_row, common):
     out["cov_HH_mm2"][b], out["cov_EH_mm2"][b], out["cov_NH_mm2"][b] = (
         Cm[:, 2, 2], Cm[:, 0, 2], Cm[:, 1, 2])
     out["m_dH_mm"][b] = np.sqrt(Cm[:, 2, 2])
-    # geodetic rows (stations, targets, controls): diagonal, plan isotropic
+    # geodetic rows (stations, targets, controls): diagonal, plan isotropic; in their
+    # alignment frame (ground) the plan variance is divided by k^2 (none without a frame)
     rows = grows["rows"]
     out["cov_HH_mm2"][rows] = grows["m_H"] ** 2
     out["cov_EH_mm2"][rows] = 0.0
     out["cov_NH_mm2"][rows] = 0.0
+    framed = rows[grows["has_frame"]]
+    plan = (grows["m_plan"] / grows["kk"])[grows["has_frame"]] ** 2
+    out["c_XX_mm2"][framed] = plan
+    out["c_YY_mm2"][framed] = plan
+    out["c_ZZ_mm2"][framed] = grows["m_H"][grows["has_frame"]] ** 2
+    for c in ("c_XY_mm2", "c_XZ_mm2", "c_YZ_mm2"):
+        out[c][framed] = 0.0
     # common line: map (grid) -> common frame (ground)
     cE, cN, qE, qN = frames.axes_from_azimuth(common["azimuth"][p_row])
     ee, en, nn = out["cov_EE_mm2"], out["cov_EN_mm2"], out["cov_NN_mm2"]
