@@ -8,7 +8,7 @@
 #
 # Bootstraps a fresh Debian 12 machine when run as root (or with sudo):
 # python3 -m venv .venv (apt-get install python3-venv if that fails), and
-# pip install -e ".[maps,test]" only when .venv lacks it or pyproject.toml
+# pip install -e ".[test]" only when .venv lacks it or pyproject.toml
 # changed (stamp file .venv/.profileshift-installed).  The QGIS suite needs
 # Debian's QGIS 3.22 (python3-qgis, and qgis for qgis_process), installed
 # with apt-get only when missing; nothing is pip-installed into /usr/bin/python3.
@@ -85,9 +85,9 @@ ensure_venv() {
     if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$key" ] && "$VPY" -c 'import profileshift, pytest' >/dev/null 2>&1; then
         return 0
     fi
-    log "pip install -e .[maps,test]"
+    log "pip install -e .[test]"
     rm -f "$STAMP"
-    "$VPY" -m pip install -q -e ".[maps,test]"
+    "$VPY" -m pip install -q -e ".[test]"
     printf '%s\n' "$key" >"$STAMP"
 }
 
@@ -148,8 +148,8 @@ cmd_test() {
 
 cmd_demo() {
     ensure_venv
-    if ! "$VPY" -c 'import importlib.util, sys; sys.exit(importlib.util.find_spec("profileshift.cli") is None)'; then
-        die "the core has no CLI yet (profileshift.cli is not written)"
+    if ! "$VPY" -c 'import importlib.util, sys; sys.exit(importlib.util.find_spec("profileshift.commands.main") is None)'; then
+        die "the core has no CLI (profileshift.commands.main is missing)"
     fi
     mkdir -p out
     "$VENV/bin/profileshift" demo -o out/demo --overwrite "$@"   # the demo's own folder: rerunnable
