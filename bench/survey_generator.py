@@ -102,30 +102,43 @@ def generate(n_profiles, photographed=(4, 3), plates=PLATES, seed=0, empty_xz=0.
 
     Returns
     -------
-    dict with ``benchmarks``, ``geodetic``, ``taping``, ``parallaxes`` (dicts of
-    columns: ``labels``/``codes`` pairs for text, arrays for numbers),
-    ``alignments`` (list of dicts for the TOML) and ``profiles``.
+    dict of arrays: per benchmark (profile-major, ``per`` slots a profile) its
+    coordinates, shifts and alignment code; the geodetic and taped rows; the
+    pointings ``par``; ``alignments`` and ``profiles`` for the TOML.
     """
     rng = np.random.default_rng(seed)
-    nal = len(photographed)
-    P = n_profiles
-    # benchmark layout per profile: S1, [ph of A1], T1=S2, [ph of A2], T2, ...
-    per = 1 + sum(n + 1 for n in photographed)
-    pos_align = []   # (alignment within profile, kind) per benchmark slot
-    for j, n in enumerate(photographed):
-        pos_align += [(j, "ph")] * n + [(j, "T")]
-    slot_al = np.array([-1] + [a for a, _ in pos_align])
-    slot_t = np.array([False] + [k == "T" for _, k in pos_align])
-    slot_ctl = np.zeros(per, bool)
-    start = 1
-    for n in photographed:
-        slot_ctl[start] = True
-        start += n + 1
-    slot_st = np.zeros(per, bool)
-    slot_st[0] = True
-    slot_st[1:] = slot_t[1:]          # a target is the next alignment's station (last: none)
+    lay = _layout(photographed)
+    site = _sites(rng, n_profiles, photographed, lay)
+    shifts = _shifts(rng, n_profiles, lay)
+    par = _pointings(rng, n_profiles, photographed, plates, site, shifts, empty_xz)
+    out = dict(P=n_profiles, per=lay["per"], nal=len(photographed), **site, **shifts,
+               **_rows(rng, n_profiles, photographed, lay, site, shifts), par=par)
+    for k in ("E", "N", "H", "dE", "dN", "dH"):
+        out[k] = out[k].ravel()
+    return out
 
-    # sites: a grid of profiles 1.5 km apart in UTM 35N (inside its area of use)
+
+def _layout(photographed):
+    """Benchmark slots of a profile: S1, [photographed of A1], T1 = S2, [of A2], T2, ...
+    (the first photographed benchmark of each alignment is its control)."""
+    per = 1 + sum(n + 1 for n in photographed)
+    slot_al, slot_t = [-1], [False]
+    for j, n in enumerate(photographed):
+        slot_al += [j] * (n + 1)
+        slot_t += [False] * n + [True]
+    slot_ctl = np.zeros(per, bool)
+    slot_ctl[np.cumsum([1] + [n + 1 for n in photographed[:-1]])] = True
+    slot_t = np.array(slot_t)
+    small = slot_t | slot_ctl
+    small[0] = True                     # station, targets and controls barely move
+    return dict(per=per, slot_al=np.array(slot_al), slot_t=slot_t, slot_ctl=slot_ctl,
+                small=small)
+
+
+def _sites(rng, P, photographed, lay):
+    """Profiles on a grid 1.5 km apart in UTM 35N; per alignment its azimuth, length,
+    instrument height and height change; the benchmarks' coordinates."""
+    nal, per = len(photographed), lay["per"]
     pe = 300000.0 + 1500.0 * (np.arange(P) % 200)
     pn = 5300000.0 + 1500.0 * (np.arange(P) // 200)
     az0 = rng.uniform(0, 2 * np.pi, P)
@@ -137,20 +150,13 @@ def generate(n_profiles, photographed=(4, 3), plates=PLATES, seed=0, empty_xz=0.
     dh = rng.uniform(-60.0, 60.0, (P, nal))                          # mm
     aE, aN = np.sin(az), np.cos(az)
     rE, rN = aN, -aE
-    # station positions
-    SE = np.empty((P, nal + 1))
-    SN = np.empty((P, nal + 1))
-    SH = np.empty((P, nal + 1))
+    SE, SN, SH = (np.empty((P, nal + 1)) for _ in range(3))           # stations
     SE[:, 0], SN[:, 0], SH[:, 0] = pe, pn, 600.0
     for j in range(nal):
         SE[:, j + 1] = SE[:, j] + D[:, j] * aE[:, j]
         SN[:, j + 1] = SN[:, j] + D[:, j] * aN[:, j]
         SH[:, j + 1] = SH[:, j] - 0.08 * D[:, j] + rng.uniform(-1, 1, P)
-    E = np.empty((P, per))
-    N = np.empty((P, per))
-    H = np.empty((P, per))
-    d_of = np.zeros((P, per))
-    x_of = np.zeros((P, per))
+    E, N, H, d_of = (np.zeros((P, per)) for _ in range(4))
     E[:, 0], N[:, 0], H[:, 0] = SE[:, 0], SN[:, 0], SH[:, 0]
     s = 1
     for j, n in enumerate(photographed):
@@ -159,111 +165,111 @@ def generate(n_profiles, photographed=(4, 3), plates=PLATES, seed=0, empty_xz=0.
         d = np.sort(d, axis=1)
         off = rng.uniform(-2.0, 2.0, (P, n))
         sl = slice(s, s + n)
-        d_of[:, sl], x_of[:, sl] = d, off
+        d_of[:, sl] = d
         E[:, sl] = SE[:, j:j + 1] + d * aE[:, j:j + 1] + off * rE[:, j:j + 1]
         N[:, sl] = SN[:, j:j + 1] + d * aN[:, j:j + 1] + off * rN[:, j:j + 1]
         H[:, sl] = SH[:, j:j + 1] - 0.08 * d + rng.uniform(-1.0, 1.0, (P, n))
         d_of[:, s + n] = D[:, j]
         E[:, s + n], N[:, s + n], H[:, s + n] = SE[:, j + 1], SN[:, j + 1], SH[:, j + 1]
         s += n + 1
-    E, N, H = np.round(E, 3), np.round(N, 3), np.round(H, 3)
-    # shifts, map frame, mm: photographed benchmarks move, the rest barely
-    small = slot_st | slot_t | slot_ctl
-    amp = np.where(small, 8.0, 200.0)
-    amp[slot_ctl] = 4.0
-    dE = rng.uniform(-1, 1, (P, per)) * amp
-    dN = rng.uniform(-1, 1, (P, per)) * amp
-    dH = rng.uniform(-1, 1, (P, per)) * amp * 0.5
+    return dict(E=np.round(E, 3), N=np.round(N, 3), H=np.round(H, 3), d_of=d_of, aE=aE,
+                aN=aN, rE=rE, rN=rN, h=h, dh=dh)
 
-    # ---- pointings: per alignment, target first, then its photographed points ----
+
+def _shifts(rng, P, lay):
+    """Map shifts (mm): photographed benchmarks move, the rest barely."""
+    per = lay["per"]
+    amp = np.where(lay["small"], 8.0, 200.0)
+    amp[lay["slot_ctl"]] = 4.0
+    return dict(dE=rng.uniform(-1, 1, (P, per)) * amp, dN=rng.uniform(-1, 1, (P, per)) * amp,
+                dH=rng.uniform(-1, 1, (P, per)) * amp * 0.5)
+
+
+def _images(site, shifts, j, st, sv):
+    """Reference and current raw images (mm) of the points ``sv`` of alignment ``j``
+    from its station slot ``st``: [P, G] each."""
+    E, N, H, dE, dN, dH = (site["E"], site["N"], site["H"], shifts["dE"], shifts["dN"],
+                           shifts["dH"])
+    aE, aN, rE, rN = (site[k][:, j:j + 1] for k in ("aE", "aN", "rE", "rN"))
+    ee, nn = E[:, sv] - E[:, st:st + 1], N[:, sv] - N[:, st:st + 1]
+    X, Y = ee * rE + nn * rN, ee * aE + nn * aN
+    Z = H[:, sv] - (H[:, st] + site["h"][:, j])[:, None]
+    sx, sy = (dE[:, sv] * rE + dN[:, sv] * rN) / 1e3, (dE[:, sv] * aE + dN[:, sv] * aN) / 1e3
+    C = ((dE[:, st:st + 1] * rE + dN[:, st:st + 1] * rN) / 1e3,
+         (dE[:, st:st + 1] * aE + dN[:, st:st + 1] * aN) / 1e3,
+         dH[:, st:st + 1] / 1e3 + site["dh"][:, j:j + 1] / 1e3)
+    X1, Y1, Z1 = X + sx - C[0], Y + sy - C[1], Z + dH[:, sv] / 1e3 - C[2]
+    al = np.arctan2(X1[:, 0], Y1[:, 0])[:, None]          # the camera aimed at moved O
+    den = X1 * np.sin(al) + Y1 * np.cos(al)
+    return (F * X / Y, F * Z / Y, F * (X1 * np.cos(al) - Y1 * np.sin(al)) / den,
+            F * Z1 / den)
+
+
+def _pointings(rng, P, photographed, plates, site, shifts, empty_xz):
+    """The stereocomparator record: per profile, alignment and plate every point (the
+    target first) in both passes, two or three pointings each."""
+    nal = len(photographed)
     rows = []
+    first = 1
     for j, n in enumerate(photographed):
-        first = 1 + sum(m + 1 for m in photographed[:j])
-        slots = [first + n] + list(range(first, first + n))            # target first
-        st_slot = 0 if j == 0 else first - 1          # the previous target
-        sv = np.array(slots)
-        # alignment frame of every point, reference camera at S + h
-        cE, cN = E[:, st_slot], N[:, st_slot]
-        cH = H[:, st_slot] + h[:, j]
-        ee, nn = E[:, sv] - cE[:, None], N[:, sv] - cN[:, None]
-        X = ee * rE[:, j:j + 1] + nn * rN[:, j:j + 1]
-        Y = ee * aE[:, j:j + 1] + nn * aN[:, j:j + 1]
-        Z = H[:, sv] - cH[:, None]
-        sx = (dE[:, sv] * rE[:, j:j + 1] + dN[:, sv] * rN[:, j:j + 1]) / 1e3
-        sy = (dE[:, sv] * aE[:, j:j + 1] + dN[:, sv] * aN[:, j:j + 1]) / 1e3
-        sz = dH[:, sv] / 1e3
-        Cx = (dE[:, st_slot] * rE[:, j] + dN[:, st_slot] * rN[:, j]) / 1e3
-        Cy = (dE[:, st_slot] * aE[:, j] + dN[:, st_slot] * aN[:, j]) / 1e3
-        Cz = dH[:, st_slot] / 1e3 + dh[:, j] / 1e3
-        x0, z0 = F * X / Y, F * Z / Y
-        X1, Y1, Z1 = X + sx - Cx[:, None], Y + sy - Cy[:, None], Z + sz - Cz[:, None]
-        al = np.arctan2(X1[:, 0], Y1[:, 0])[:, None]
-        den = X1 * np.sin(al) + Y1 * np.cos(al)
-        xc = F * (X1 * np.cos(al) - Y1 * np.sin(al)) / den
-        zc = F * Z1 / den
-        G = len(slots)
-        # [P, plates, G, 2 passes]
-        t = rng.uniform(-2.0, 2.0, (P, plates, 1, 1, 2))
-        shape = (P, plates, G, 2)
-        px = np.broadcast_to((xc - x0)[:, None, :, None] + t[..., 0], shape)
-        pz = np.broadcast_to((zc - z0)[:, None, :, None] + t[..., 1], shape)
-        xr = np.broadcast_to((x0 - x0[:, :1])[:, None, :, None], px.shape)
-        zr = np.broadcast_to((z0 - z0[:, :1])[:, None, :, None], px.shape)
-        prof = np.broadcast_to(np.arange(P)[:, None, None, None], shape)
-        plate = np.broadcast_to(np.arange(1, plates + 1)[None, :, None, None], shape)
-        slot = np.broadcast_to(sv[None, None, :, None], shape)
-        fwd = np.broadcast_to(np.array([True, False])[None, None, None, :], shape)
-        rows.append(dict(profile=prof.ravel(), al=np.full(px.size, j), plate=plate.ravel(),
-                         slot=slot.ravel(), fwd=fwd.ravel(), x=xr.ravel(), z=zr.ravel(),
-                         px=px.ravel(), pz=pz.ravel(), g=G))
-    base = {k: np.concatenate([r[k] for r in rows]) for k in rows[0] if k != "g"}
-    # order: profile, alignment, plate (already plate, point, pass within each block)
+        sv = np.array([first + n] + list(range(first, first + n)))      # target first
+        st = 0 if j == 0 else first - 1                                  # previous target
+        x0, z0, xc, zc = _images(site, shifts, j, st, sv)
+        shape = (P, plates, len(sv), 2)                                  # [.., 2 passes]
+        t = rng.uniform(-2.0, 2.0, (P, plates, 1, 1, 2))                 # comparator zero
+        cols = dict(px=(xc - x0)[:, None, :, None] + t[..., 0],
+                    pz=(zc - z0)[:, None, :, None] + t[..., 1],
+                    x=(x0 - x0[:, :1])[:, None, :, None], z=(z0 - z0[:, :1])[:, None, :, None],
+                    profile=np.arange(P)[:, None, None, None],
+                    plate=np.arange(1, plates + 1)[None, :, None, None],
+                    slot=sv[None, None, :, None], fwd=np.array([True, False]))
+        rows.append({k: np.broadcast_to(v, shape).ravel() for k, v in cols.items()})
+        rows[-1]["al"] = np.full(rows[-1]["px"].size, j)
+        first += n + 1
+    base = {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
+    # order: profile, alignment (plate, point, pass within each block already)
     order = np.argsort(base["profile"] * nal + base["al"], kind="stable")
-    base = {k: v[order] for k, v in base.items()}
     reps = rng.choice([2, 3], size=len(order), p=[0.36, 0.64])
-    par = {k: np.repeat(v, reps) for k, v in base.items()}
+    par = {k: np.repeat(v[order], reps) for k, v in base.items()}
     m = len(par["px"])
     noise = rng.normal(0.0, 0.0015, (4, m))
-    par["x"] = par["x"] + noise[0]
-    par["z"] = par["z"] + noise[1]
-    par["px"] = par["px"] + noise[2]
-    par["pz"] = par["pz"] + noise[3]
+    for i, k in enumerate(("x", "z", "px", "pz")):
+        par[k] = par[k] + noise[i]
     if empty_xz:
         par["empty"] = rng.random(m) < empty_xz
+    return par
 
-    # ---- the tables ----------------------------------------------------------------
+
+def _rows(rng, P, photographed, lay, site, shifts):
+    """Per benchmark its alignment code; the geodetic rows (stations, targets,
+    controls), the taped rows (the other photographed benchmarks); the TOML's
+    alignments and profiles."""
+    per, nal = lay["per"], len(photographed)
     slot_all = np.tile(np.arange(per), P)
     prof_all = np.repeat(np.arange(P), per)
-    al_code = np.where(slot_t[slot_all] | (slot_al[slot_all] < 0), -1,
-                       prof_all * nal + slot_al[slot_all])
-    geo_b = np.flatnonzero(small[slot_all])
-    tap_b = np.flatnonzero(~small[slot_all] | slot_ctl[slot_all])
-    tap_b = np.flatnonzero((al_code >= 0) & ~slot_ctl[slot_all])
+    al_code = np.where(lay["slot_t"][slot_all] | (lay["slot_al"][slot_all] < 0), -1,
+                       prof_all * nal + lay["slot_al"][slot_all])
+    geo_b = np.flatnonzero(lay["small"][slot_all])
+    tap_b = np.flatnonzero((al_code >= 0) & ~lay["slot_ctl"][slot_all])
     # taped along-line shift: the along component in the benchmark's alignment frame
-    jj = slot_al[slot_all[tap_b]]
-    pp = prof_all[tap_b]
-    along = (dE.ravel()[tap_b] * aE[pp, jj] + dN.ravel()[tap_b] * aN[pp, jj])
-    m_along = 1.0 + 0.1 * d_of.ravel()[tap_b]
+    jj, pp = lay["slot_al"][slot_all[tap_b]], prof_all[tap_b]
+    along = (shifts["dE"].ravel()[tap_b] * site["aE"][pp, jj]
+             + shifts["dN"].ravel()[tap_b] * site["aN"][pp, jj])
+    m_along = 1.0 + 0.1 * site["d_of"].ravel()[tap_b]
     along = along + rng.normal(0, 1, along.size) * m_along * 0.3
-    alignments, profiles = [], []
-    for p_ in range(P):
-        profiles.append(dict(id=f"P{p_}", common_line=[f"P{p_}R0", f"P{p_}R{per - 1}"]))
-    first = 1
-    al_rows = []
+    profiles = [dict(id=f"P{p}", common_line=[f"P{p}R0", f"P{p}R{per - 1}"]) for p in range(P)]
+    first, al_rows = 1, []
     for j, n in enumerate(photographed):
         al_rows.append((j, 0 if j == 0 else first - 1, first + n, first))
         first += n + 1
-    for p_ in range(P):
-        for j, st, tg, ctl in al_rows:
-            alignments.append(dict(
-                id=f"P{p_}A{j + 1}", profile=f"P{p_}", station=f"P{p_}R{st}",
-                target=f"P{p_}R{tg}", controls=[f"P{p_}R{ctl}"],
-                instrument_height_m=round(float(h[p_, j]), 3),
-                instrument_height_change_mm=round(float(dh[p_, j]), 1)))
-    return dict(P=P, per=per, nal=nal, E=E.ravel(), N=N.ravel(), H=H.ravel(),
-                dE=dE.ravel(), dN=dN.ravel(), dH=dH.ravel(), al_code=al_code,
-                prof=prof_all, geo_b=geo_b, tap_b=tap_b, along=along, m_along=m_along,
-                par=par, alignments=alignments, profiles=profiles)
+    h, dh = site["h"], site["dh"]
+    alignments = [dict(id=f"P{p}A{j + 1}", profile=f"P{p}", station=f"P{p}R{st}",
+                       target=f"P{p}R{tg}", controls=[f"P{p}R{ctl}"],
+                       instrument_height_m=round(float(h[p, j]), 3),
+                       instrument_height_change_mm=round(float(dh[p, j]), 1))
+                  for p in range(P) for j, st, tg, ctl in al_rows]
+    return dict(al_code=al_code, prof=prof_all, geo_b=geo_b, tap_b=tap_b, along=along,
+                m_along=m_along, alignments=alignments, profiles=profiles)
 
 
 def _bench_labels(P, per):
