@@ -99,7 +99,7 @@ def read_epoch_survey(path):
                          options=dict(s.options),
                          table_paths=dict(s.options.get("table_paths", {})))
         return es
-    tables, paths = read_tables(path, data, meta, V2_TABLES)
+    tables, paths = read_tables(path, data, meta, V2_TABLES, images=False)
     es = build_epoch_survey(data, tables, source=path, meta=meta)
     es.table_paths = paths
     return es

@@ -75,9 +75,12 @@ def read_survey(path):
     data, meta = read_survey_file(path)
     tables, table_paths = read_tables(path, data, meta, ("benchmarks", "geodetic", "taping",
                                                          "parallaxes"))
+    images = table_paths.pop("_images", None)
     survey = build_survey(data, tables, source=path, meta=meta)
     survey.table_names = {k: t.name for k, t in tables.items()}
     survey.options["table_paths"] = table_paths
+    if images is not None:
+        survey.options["images"] = images
     return survey
 
 
@@ -87,10 +90,12 @@ def read_survey_file(path):
     return data, Meta(data, os.path.basename(path), TomlText(path, text))
 
 
-def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS):
+def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS, images=True):
     """The tables named in ``[tables]``, read by :func:`.tables.read_csv_table`:
     ({key: RawTable}, {key: absolute path}).  A survey without ``[[alignment]]``
-    needs no taping or parallaxes."""
+    needs no taping or parallaxes; one whose plates are images (``images`` in
+    place of ``parallaxes``) gets the skeleton record of :mod:`.images`, its
+    :class:`~.images.ImageSet` under the path key ``"_images"``."""
     base = os.path.dirname(os.path.abspath(path))
     tables_d = data.get("tables")
     if not isinstance(tables_d, dict):
@@ -99,6 +104,12 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS):
     tables, paths = {}, {}
     photogrammetric = bool(data.get("alignment"))
     for key in keys:
+        if images and key == "parallaxes" and key not in tables_d and "images" in tables_d:
+            from .images import read_image_tables   # the plates as images: measured later
+            image_set = read_image_tables(meta, data, base, tables_d, tables)
+            paths.update(image_set.paths)
+            paths["_images"] = image_set
+            continue
         if key not in tables_d and not photogrammetric and key in ("taping", "parallaxes"):
             continue   # a geodetic-only survey needs no taping or parallaxes
         rel = get_value(meta, tables_d, key, str, "tables")

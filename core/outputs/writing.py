@@ -39,6 +39,7 @@ class OutputRequest:
     scale: float = None
     pictures: bool = True
     overwrite: bool = False
+    extra: dict = field(default_factory=dict)   # further files {name: text}, e.g. a record
 
 
 def output_names(formats, layers, pictures):
@@ -117,7 +118,7 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     formats, layers, scale = request.formats, request.layers, request.scale
     pictures = request.pictures
     bar = progress or ProgressBar(False)
-    names = output_names(formats, layers, pictures)
+    names = output_names(formats, layers, pictures) + list(request.extra)
     prepare_outdir(outdir, names, request.overwrite, inputs)
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
@@ -153,6 +154,9 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
                 batch.write("profile.png", lambda p: P.profile_picture(results, p))
                 tick()
                 written += list(PICTURES)
+            for name, text in request.extra.items():
+                batch.write(name, text)
+                written.append(name)
     bar.close()
     return [os.path.join(outdir, n) for n in written]
 
@@ -181,11 +185,6 @@ def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
     return written
 
 
-def _safe(s):
-    """A profile id as part of a file name."""
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(s))
-
-
 def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
                         scale=None):
     """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png
@@ -193,8 +192,9 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
     paths."""
     from .atomic import AtomicBatch, prepare_outdir
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
+    from .epochs_plot import picture_name
     profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [f"history_{_safe(p)}.png" for p in profiles] if pictures else []
+    pics = [picture_name(p) for p in profiles] if pictures else []
     names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
              + pics)
     prepare_outdir(out, names, overwrite, inputs)

@@ -179,9 +179,15 @@ def test_displacement_vectors_equal_the_core(run_algorithm, shifts):
             assert feat["id"] == bid
             verts = np.array([(v.x(), v.y()) for v in feat.geometry().vertices()])
             assert np.max(np.abs(verts - ref)) < 1e-9
-        if name == "ellipses":
-            got = layer_columns(o[key])
-            assert np.allclose(got["semi_major_mm"], cols["semi_major_mm"], atol=TOL, rtol=0)
+        # the fields it adds are the shifts layers' (one formula: layers.shift_vectors)
+        got = layer_columns(o[key])
+        added = (("dE_mm", "dN_mm", "d_horizontal_mm", "azimuth_deg", "exaggeration",
+                  "drawn_length_m") if name == "vectors" else
+                 ("semi_major_mm", "semi_minor_mm", "major_azimuth_deg", "confidence",
+                  "exaggeration"))
+        for col in added:
+            assert np.allclose(np.array(got[col], float), np.asarray(cols[col], float),
+                               atol=TOL, rtol=0), (name, col)
     assert o["EXAGGERATION_USED"] == 200.0
     # automatic exaggeration: the core's choice
     auto = run_algorithm("displacementvectors", {"INPUT": out["OUTPUT"], "VECTORS": "TEMPORARY_OUTPUT"})
@@ -265,8 +271,8 @@ def test_accuracy_planning_equals_the_core(run_algorithm):
     E, N, H, d = plan.points_along(S, O, 50.0)
     assert got["alignment"] == ["A9"] * len(E)
     # the plugin's k at the mid-point (QGIS) -- the plan's numbers for that k
-    common = importlib.import_module(c.__name__.rsplit(".", 1)[0] + ".plugin.common")
-    k = common.qgis_factors(QgsCoordinateReferenceSystem("EPSG:32635"), [(S[0] + O[0]) / 2],
+    tools_crs = importlib.import_module(c.__name__.rsplit(".", 1)[0] + ".plugin.tools.crs")
+    k = tools_crs.qgis_factors(QgsCoordinateReferenceSystem("EPSG:32635"), [(S[0] + O[0]) / 2],
                             [(S[1] + O[1]) / 2], [(S[2] + O[2]) / 2])["combined"][0]
     assert abs(50.0 / got["distance_m"][0] - k) < 1e-9
     ref = plan.plan(190.0, S, O, E, N, H, instrument_height_m=1.5, sigma_parallax_mm=0.005,

@@ -1,7 +1,8 @@
 """The bulk GeoPackage path of the result layers (core.gpkg_fill): outputs to
-GeoPackage files hold exactly the memory-layer outputs (which go through
-QGIS's feature sink), their spatial index is valid and used by QGIS, later
-edits in QGIS keep it right, and other destinations still work."""
+GeoPackage files and temporary (memory) outputs, filled in bulk, hold exactly
+what QGIS's feature sink writes feature by feature; the spatial index is valid
+and used by QGIS, later edits in QGIS keep it right, and other destinations
+still work."""
 
 import sqlite3
 
@@ -23,9 +24,10 @@ from plugin_harness import PLUGIN_NAME
 KEYS = ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES")
 
 
-def _common():
+def _tools(module):
+    """One of the plugin's helper modules (plugin/tools/)."""
     import importlib
-    return importlib.import_module(PLUGIN_NAME + ".plugin.common")
+    return importlib.import_module(PLUGIN_NAME + ".plugin.tools." + module)
 
 
 def _features(layer):
@@ -75,6 +77,37 @@ def test_geopackage_outputs_equal_the_feature_sink_outputs(both, key):
     layer = QgsVectorLayer(files[key], key, "ogr")
     assert layer.isValid() and layer.crs().authid() == "EPSG:32635"
     _assert_same_layer(layer, out_mem[key])
+
+
+@pytest.fixture(scope="module")
+def feature_sink_outputs(run_algorithm):
+    """The temporary outputs written feature by feature through QGIS's sink (the
+    bulk route switched off)."""
+    sinks = _tools("sinks")
+    bulk = sinks.memory_destination
+    sinks.memory_destination = lambda s, k: None
+    try:
+        return run_algorithm("benchmarkshifts", shift_parameters(EXAGGERATION=500.0,
+                                                                 GRID_SCALE=1.0))
+    finally:
+        sinks.memory_destination = bulk
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_temporary_outputs_are_memory_layers_equal_to_the_feature_sink(both,
+                                                                       feature_sink_outputs,
+                                                                       key):
+    import glob
+    _, _, out_mem = both
+    layer, ref = out_mem[key], feature_sink_outputs[key]
+    assert layer.providerType() == "memory" and layer.isValid()
+    assert layer.crs() == ref.crs() and layer.wkbType() == ref.wkbType()
+    assert layer.name() == ref.name()
+    assert [(f.name(), f.type()) for f in layer.fields()] == \
+        [(f.name(), f.type()) for f in ref.fields()]
+    _assert_same_layer(layer, ref)
+    # the GeoPackage of the bulk route is gone
+    assert not glob.glob(_tools("sinks").QgsProcessingUtils.tempFolder() + "/*/profileshift_*")
 
 
 def test_geopackage_outputs_equal_the_core(both):
@@ -145,22 +178,21 @@ def test_two_layers_in_one_geopackage(run_algorithm, tmp_path):
 
 
 def test_destination_parsing_and_the_provider_fallback(tmp_path):
-    common = _common()
     p = tmp_path / "x.gpkg"
-    assert common.gpkg_destination(str(p)) is None          # not there yet
+    assert _tools("sinks").gpkg_destination(str(p)) is None          # not there yet
     p.write_bytes(b"")
-    assert common.gpkg_destination(str(p)) == (str(p), None)
-    assert common.gpkg_destination(str(p) + "|layername=vectors") == (str(p), "vectors")
-    assert common.gpkg_destination(str(p) + "|subset=\"a\" > 1") is None
-    assert common.gpkg_destination(str(tmp_path / "x.shp")) is None
-    assert common.gpkg_destination("memory:abc") is None
+    assert _tools("sinks").gpkg_destination(str(p)) == (str(p), None)
+    assert _tools("sinks").gpkg_destination(str(p) + "|layername=vectors") == (str(p), "vectors")
+    assert _tools("sinks").gpkg_destination(str(p) + "|subset=\"a\" > 1") is None
+    assert _tools("sinks").gpkg_destination(str(tmp_path / "x.shp")) is None
+    assert _tools("sinks").gpkg_destination("memory:abc") is None
     p.unlink()
     # the fallback (features through the layer's provider) writes the same rows
     from qgis.core import (QgsCoordinateReferenceSystem, QgsCoordinateTransformContext,
                            QgsVectorFileWriter, QgsWkbTypes)
     cols = {"id": np.array(["a", "b", "c"], dtype=object), "v": np.array([1.5, np.nan, 3.0]),
             "k": np.array([1, 2, 3])}
-    fields = common.fields_for(cols)
+    fields = _tools("features").fields_for(cols)
     opts = QgsVectorFileWriter.SaveVectorOptions()
     opts.driverName = "GPKG"
     w = QgsVectorFileWriter.create(str(p), fields, QgsWkbTypes.Point,
@@ -168,7 +200,7 @@ def test_destination_parsing_and_the_provider_fallback(tmp_path):
                                    QgsCoordinateTransformContext(), opts)
     del w
     xy = np.array([[1.0, 2.0], [3.0, 4.0], [np.nan, 0.0]])
-    common.write_through_provider(str(p), fields, cols, list(cols), xy, "point", None, 0, 100)
+    _tools("sinks").write_through_provider(str(p), fields, cols, list(cols), xy, "point", None, 0, 100)
     layer = QgsVectorLayer(str(p), "x", "ogr")
     got = layer_columns(layer)
     assert got["id"] == ["a", "b", "c"] and got["v"] == [1.5, None, 3.0] and got["k"] == [1, 2, 3]
