@@ -12,6 +12,9 @@ For surveys of 100, 1000 and 10^4 profiles (10 benchmarks each, two alignments,
   ``float_format`` would format every cell in Python, a slower floor) with
   ``DataFrame.to_csv``;
 * their ratio (goals: <= 3x at 10^4 benchmarks, <= 2x at 10^5 benchmarks);
+* for scale, the floor's reading alone (the same process without the table it
+  writes: pandas' ``to_csv`` of 45 float columns is most of the floor) and our
+  ratio to it;
 * the peak resident memory of our process (``wait4``'s ``ru_maxrss``) against
   the size of the input tables on disk (goal: <= 3x);
 * the time per pointing row at every size (linear growth: about constant).
@@ -41,6 +44,8 @@ import pandas as pd
 src, out, names = sys.argv[1], sys.argv[2], sys.argv[3].split(",")
 t = {k: pd.read_csv(f"{src}/{k}.csv") for k in ("benchmarks", "geodetic", "taping",
                                                  "parallaxes")}
+if out == "-":
+    sys.exit(0)                       # the reading alone
 b = t["benchmarks"]
 n = len(b)
 cols = {}
@@ -88,8 +93,8 @@ def main(argv=None):
     tmp = tempfile.TemporaryDirectory() if args.workdir is None else None
     work = args.workdir or tmp.name
     print(f"{'profiles':>8} {'benchmarks':>10} {'pointings':>10} {'input MB':>8} "
-          f"{'ours s':>7} {'floor s':>7} {'ratio':>6} {'peak MB':>7} {'peak/input':>10} "
-          f"{'us/pointing':>11}")
+          f"{'ours s':>7} {'floor s':>7} {'ratio':>6} {'read s':>6} {'ratio':>6} "
+          f"{'peak MB':>7} {'peak/input':>10} {'us/pointing':>11}")
     for n in args.profiles:
         src = os.path.join(work, f"survey_{n}")
         toml = os.path.join(src, "survey.toml")
@@ -103,17 +108,20 @@ def main(argv=None):
             names = fh.readline().strip()
             n_rows = sum(1 for _ in fh)
         floor = [sys.executable, "-c", FLOOR, src, os.path.join(work, f"floor_{n}.csv"), names]
-        t_floor = _run(floor)[0]
+        reading = [sys.executable, "-c", FLOOR, src, "-", names]
+        t_floor, t_read = _run(floor)[0], _run(reading)[0]
         for _ in range(args.repeat):
             t, p = _run(ours)
             t_ours, peak = min(t_ours, t), max(peak, p)
             t_floor = min(t_floor, _run(floor)[0])
+            t_read = min(t_read, _run(reading)[0])
         size = _input_bytes(src)
         with open(os.path.join(src, "parallaxes.csv"), "rb") as fh:
             n_point = sum(1 for _ in fh) - 1
         print(f"{n:8d} {n_rows:10d} {n_point:10d} {size / 1e6:8.1f} {t_ours:7.2f} "
-              f"{t_floor:7.2f} {t_ours / t_floor:6.2f} {peak / 1e6:7.0f} "
-              f"{peak / size:10.2f} {1e6 * t_ours / n_point:11.2f}", flush=True)
+              f"{t_floor:7.2f} {t_ours / t_floor:6.2f} {t_read:6.2f} {t_ours / t_read:6.2f} "
+              f"{peak / 1e6:7.0f} {peak / size:10.2f} {1e6 * t_ours / n_point:11.2f}",
+              flush=True)
     print("goals: ratio <= 3 at 10^4 benchmarks (1000 profiles), <= 2 at 10^5 (10^4 "
           "profiles); peak <= 3x the input; us/pointing about constant")
     if tmp is not None:

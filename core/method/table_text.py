@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from ..input.tables import factorize
+
 __all__ = ["csv_text", "csv_bytes", "fixed_cell", "fixed_column"]
 
 _ROWS = 1 << 15           # rows formatted at a time (bounds the byte matrices)
@@ -30,12 +32,17 @@ def fixed_cell(v, decimals):
     return s[1:] if s.startswith("-") and float(s) == 0.0 else s    # no "-0.0000"
 
 
+_PAIRS = np.array([[48 + i // 10, 48 + i % 10] for i in range(100)], dtype=np.uint8)
+
+
 def _digits(a, width):
     """(n, width) ASCII digits of non-negative int64 ``a``, leading zeros as 0 bytes
-    (the units digit kept)."""
-    p = 10 ** np.arange(width - 1, -1, -1, dtype=np.int64)
-    out = ((a[:, None] // p) % 10 + 48).astype(np.uint8)
-    out[(a[:, None] < p) & (p > 1)] = 0
+    (the units digit kept); two digits per division."""
+    n_pairs = (width + 1) // 2
+    p = 100 ** np.arange(n_pairs - 1, -1, -1, dtype=np.int64)
+    out = _PAIRS[(a[:, None] // p) % 100].reshape(len(a), 2 * n_pairs)[:, 2 * n_pairs - width:]
+    p10 = 10 ** np.arange(width - 1, 0, -1, dtype=np.int64)
+    out[:, :width - 1][a[:, None] < p10] = 0
     return out
 
 
@@ -75,10 +82,14 @@ def fixed_column(v, decimals):
 
 def _int_column(v):
     """(n, w) byte matrix of ``str(int(x))`` for an integer column."""
+    if v.dtype.kind == "u" and len(v) and int(v.max()) >= 2 ** 63:
+        labels, codes = factorize([str(x) for x in v.tolist()])
+        return _label_matrix(labels)[codes]
     v = np.asarray(v, dtype=np.int64)
     a = np.abs(v)
     if len(v) and a.min() < 0:                      # the most negative int64
-        return _label_column([str(int(x)) for x in v.tolist()])
+        labels, codes = factorize([str(int(x)) for x in v.tolist()])
+        return _label_matrix(labels)[codes]
     sign = np.where(v < 0, ord("-"), 0).astype(np.uint8)[:, None]
     return np.hstack([sign, _digits(a, _width(a))])
 
@@ -95,28 +106,32 @@ def _put_texts(m, rows, texts):
     return m
 
 
-class _NulInText(Exception):
-    """A NUL character, which the byte matrices take for padding."""
+class _CellByCell(Exception):
+    """Text the byte matrices cannot hold (a NUL, taken for padding; a lone column)."""
 
 
 def _label_matrix(labels):
     """(len(labels), w) byte matrix of CSV fields (UTF-8, 0-padded)."""
-    enc = [_field(s).encode("utf-8") for s in labels]
-    if any(b"\0" in e for e in enc):
-        raise _NulInText
-    w = max([1] + [len(e) for e in enc])
-    m = np.zeros((len(enc), w), np.uint8)
-    for i, e in enumerate(enc):
-        m[i, :len(e)] = np.frombuffer(e, np.uint8)
+    if not labels:
+        return np.zeros((0, 1), np.uint8)
+    joined = "\0".join(labels)
+    if joined.count("\0") != len(labels) - 1:
+        raise _CellByCell
+    if any(ch in joined for ch in _QUOTED):
+        joined = "\0".join(_field(s) if any(ch in s for ch in _QUOTED) else s for s in labels)
+    buf = np.frombuffer(joined.encode("utf-8"), np.uint8)
+    sep = buf == 0
+    row = np.cumsum(sep)                        # the label of every byte
+    starts = np.concatenate(([0], np.flatnonzero(sep) + 1))
+    col = np.arange(len(buf)) - starts[row]
+    keep = ~sep
+    w = max(1, int(col[keep].max()) + 1) if keep.any() else 1
+    m = np.zeros((len(labels), w), np.uint8)
+    m[row[keep], col[keep]] = buf[keep]
     return m
 
 
-def _label_column(cells):
-    """(n, w) byte matrix of text cells, formatted once per distinct value."""
-    index = {}
-    codes = np.fromiter((index.setdefault(c, len(index)) for c in cells), dtype=np.int64,
-                        count=len(cells))
-    return _label_matrix(list(index))[codes]
+_QUOTED = ',"\n\r'     # a field holding one of these is quoted by the csv module
 
 
 def _field(s):
@@ -128,31 +143,38 @@ def _field(s):
     return buf.getvalue()[:-1]
 
 
-def _text_cells(c):
-    """``str(v)`` of every cell of a column that is neither float nor whole numbers."""
+def _text_codes(c):
+    """(labels, code per cell) with ``labels[code] == str(cell)`` for a column that is
+    neither float nor whole numbers, formatted once per distinct value."""
+    if c.dtype.kind == "b":
+        return ["False", "True"], c.astype(np.int64)
     if c.dtype.kind in "US":
-        return [str(v) for v in c.tolist()] if c.dtype.kind == "S" else c.tolist()
-    try:
-        uniq = {}
-        codes = np.fromiter((uniq.setdefault(v, len(uniq)) for v in c.tolist()),
-                            dtype=np.int64, count=len(c))
-        labels = [str(v) for v in uniq]
-        return [labels[k] for k in codes.tolist()]
+        uniq, inv = np.unique(c, return_inverse=True)
+        return [str(v) for v in uniq.tolist()], inv.ravel()
+    values = c.tolist()
+    if set(map(type, values)) <= {str}:
+        return factorize(values)
+    try:       # a cell keeps its type: 1, 1.0 and True are three texts
+        keys = [v if type(v) is str else (type(v), v) for v in values]
+        uniq, codes = factorize(keys)
+        return [k if type(k) is str else str(k[1]) for k in uniq], codes
     except TypeError:                     # unhashable cells
-        return [str(v) for v in c]
+        return factorize([str(v) for v in values])
 
 
-def _column_matrix(name, c, decimals, int_columns):
-    """The byte matrix of one column, as the reference writer formats it."""
-    if name in int_columns and c.dtype.kind in "iu":
-        return _int_column(c)
+def _column_maker(name, c, decimals, int_columns):
+    """A function (lo, hi) -> the byte matrix of rows lo..hi of one column, as the
+    reference writer formats it (text columns are coded once, here)."""
+    if c.dtype.kind in "iu" and (name in int_columns or c.dtype.kind == "i"):
+        return lambda lo, hi: _int_column(c[lo:hi])
     if name in int_columns:
-        return _label_column([str(int(v)) for v in c])
-    if c.dtype.kind == "f":
-        return fixed_column(c, decimals)
-    if c.dtype.kind == "i":
-        return _int_column(c)
-    return _label_column(_text_cells(c))
+        labels, codes = factorize([str(int(v)) for v in c])
+    elif c.dtype.kind == "f":
+        return lambda lo, hi: fixed_column(c[lo:hi], decimals)
+    else:
+        labels, codes = _text_codes(c)
+    m = _label_matrix(labels)
+    return lambda lo, hi: m[codes[lo:hi]]
 
 
 def csv_text(names, columns, decimals=4, int_columns=()):
@@ -181,7 +203,7 @@ def csv_bytes(names, columns, decimals=4, int_columns=()):
     """:func:`csv_text` encoded as UTF-8 (what a file receives; no copy as str)."""
     try:
         return _matrix_bytes(names, columns, decimals, int_columns)
-    except _NulInText:
+    except _CellByCell:
         return reference_csv_text(names, columns, decimals, int_columns).encode("utf-8")
 
 
@@ -190,11 +212,15 @@ def _matrix_bytes(names, columns, decimals, int_columns):
     csv.writer(buf, lineterminator="\n").writerow(names)
     n = len(columns[0]) if columns else 0
     chunks = [buf.getvalue().encode("utf-8")]
+    if len(names) == 1:      # a lone empty cell is written '""': cell by cell
+        raise _CellByCell
+    makers = [_column_maker(name, np.asarray(c), decimals, int_columns)
+              for name, c in zip(names, columns)]
     for lo in range(0, n, _ROWS):
         hi = min(n, lo + _ROWS)
         mats = []
-        for j, (name, c) in enumerate(zip(names, columns)):
-            mats.append(_column_matrix(name, np.asarray(c)[lo:hi], decimals, int_columns))
+        for j, make in enumerate(makers):
+            mats.append(make(lo, hi))
             sep = ord(",") if j < len(names) - 1 else ord("\n")
             mats.append(np.full((hi - lo, 1), sep, np.uint8))
         m = np.hstack(mats).ravel()
