@@ -182,3 +182,30 @@ def test_random_damage(tmp_path):
         p = tmp_path / f"r{k}.csv"
         _write(p, HEADER, rows, rng.choice(["\n", "\r\n"]))
         _compare(p)
+
+
+def test_a_whole_run_gives_the_same_results_either_way(tmp_path, monkeypatch):
+    """results.csv of the demo and of a generated survey (with empty image
+    coordinates): the fast route, then the careful reader alone, byte for byte."""
+    import sys
+    from pathlib import Path
+
+    from profileshift import demo_survey_path
+    from profileshift.commands.run import load_and_reduce
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import survey_generator
+    gen = survey_generator.write_survey(str(tmp_path / "g"), 25, seed=4, empty_xz=0.2)
+    for path in (demo_survey_path(), gen):
+        for method in ("rigorous", "adjusted"):
+            fast = load_and_reduce(path, method)[1].to_csv_bytes()
+            with monkeypatch.context() as m:
+                m.setattr(T, "_read_fast", lambda *a: None)
+                careful = load_and_reduce(path, method)[1].to_csv_bytes()
+            assert fast == careful, (path, method)
+    # and the fast route was the one taken
+    from profileshift.input.survey import read_survey
+    seen = []
+    real = T._read_fast
+    monkeypatch.setattr(T, "_read_fast", lambda *a: seen.append(real(*a)) or seen[-1])
+    read_survey(gen)
+    assert len(seen) == 4 and all(isinstance(t, T._CsvTable) for t in seen)
