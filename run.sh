@@ -13,6 +13,7 @@
 # Debian's QGIS 3.22 (python3-qgis, and qgis for qgis_process and the desktop
 # test under xvfb-run), installed
 # with apt-get only when missing; nothing is pip-installed into /usr/bin/python3.
+# The report tests need Debian's chromium and poppler-utils (apt-get, when missing).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -31,6 +32,9 @@ SYSTEM_PYTHON=/usr/bin/python3
 # (tests/qgis/test_desktop.py).
 QGIS_APT_PACKAGES=(python3-qgis qgis python3-pytest python3-numpy python3-matplotlib
                    python3-scipy python3-pil python3-pyproj xvfb xauth)
+# Debian packages the report tests need: headless Chromium opens report.html,
+# poppler-utils (pdftoppm, pdftotext) turns report.pdf into page images and text.
+REPORT_APT_PACKAGES=(chromium poppler-utils)
 
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 export PIP_NO_INPUT=1
@@ -122,6 +126,7 @@ summary_of() {
 cmd_test() {
     ensure_venv
     ensure_qgis
+    apt_install "${REPORT_APT_PACKAGES[@]}"
     local logs core_rc plugin_rc
     logs="$(mktemp -d)"
     trap 'rm -rf "$logs"' RETURN

@@ -15,6 +15,7 @@ from .alg_benchmark_shifts import BenchmarkShiftsAlgorithm
 from .alg_common_line import CommonLineAlgorithm
 from .alg_displacement_vectors import DisplacementVectorsAlgorithm
 from .alg_measure import MeasureImagesAlgorithm
+from .alg_report import ReportAlgorithm
 from .alg_run_epochs import RunEpochsAlgorithm
 from .alg_run_survey import RunSurveyAlgorithm
 from .alg_shift_series import ShiftSeriesAlgorithm
@@ -30,4 +31,5 @@ ALGORITHMS = [
     RunEpochsAlgorithm,
     ShiftSeriesAlgorithm,
     MeasureImagesAlgorithm,
+    ReportAlgorithm,
 ]
