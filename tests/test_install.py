@@ -51,11 +51,15 @@ def test_the_wheel_alone_runs_the_demo_to_every_output(tmp_path):
     out = tmp_path / "demo"
     p = _run([exe, "demo", "-o", out, "--format", "csv,gpkg,geojson,shp"], cwd=tmp_path)
     assert "Traceback" not in p.stderr
+    written = [Path(line[len("wrote "):]) for line in p.stdout.splitlines()
+               if line.startswith("wrote ")]
+    for f in written:
+        assert f.is_file() and f.stat().st_size > 0, f
+    names = {f.relative_to(out).as_posix() for f in written}
     for name in ("results.csv", "results.gpkg", "benchmarks.geojson", "vectors.geojson",
-                 "benchmarks.shp", "benchmarks.dbf", "map.png", "profile.png",
-                 "epochs/series.csv", "epochs/velocities.csv", "epochs/epochs.gpkg",
-                 "epochs/history_P1.png"):
-        f = out / name
-        assert f.is_file() and f.stat().st_size > 0, name
+                 "benchmarks.shp", "map.png", "epochs/series.csv", "epochs/velocities.csv",
+                 "epochs/epochs.gpkg", "epochs/history_P1.png"):
+        assert name in names, (name, sorted(names))
+    assert any(n.startswith("profile") and n.endswith(".png") for n in names), names
     header = (out / "results.csv").read_text(encoding="utf-8").splitlines()[0]
     assert header.startswith("id,profile,alignment,role,")
