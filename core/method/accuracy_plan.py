@@ -90,7 +90,8 @@ def plan(focal_length_mm, station, target, E, N, H, *, instrument_height_m=1.5,
                              (m_plan_mm, m_H_mm, mc), m_along, n_plates)
     meta = _planned_metadata(focal_length_mm, controls, instrument_height_m, method,
                              sigma_parallax_mm)
-    survey = build_survey(meta, tables, source="accuracy plan")
+    survey = build_survey(meta, tables, source="accuracy plan",
+                          exact=True)   # a plan may assume exact geodesy
     res = reduce_survey(survey, grid_scale=grid_scale)
     mp_dX = np.array(res.columns["mp_dX_mm"][2:], dtype=float)
     mp_dZ = np.array(res.columns["mp_dZ_mm"][2:], dtype=float)
