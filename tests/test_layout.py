@@ -167,3 +167,20 @@ def test_every_layer_says_what_it_may_import():
     for layer in ALLOWED:
         doc = ast.get_docstring(ast.parse((ROOT / "core" / layer / "__init__.py").read_text()))
         assert doc and ("May import" in doc or "imports nothing" in doc.lower()), layer
+
+
+MAX_FUNCTION_LINES = 80
+
+
+def test_functions_fit_on_a_screen():
+    """No function of the core or the plugin is longer than MAX_FUNCTION_LINES
+    (docstring included): a long one is split at its named steps."""
+    long = []
+    for top in ("core", "plugin"):
+        for path in sorted((ROOT / top).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    n = node.end_lineno - node.lineno + 1
+                    if n > MAX_FUNCTION_LINES:
+                        long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({n})")
+    assert not long, "functions over %d lines:\n%s" % (MAX_FUNCTION_LINES, "\n".join(long))
