@@ -47,7 +47,8 @@ def history_figure(res, profile, path, dpi=150):
     _label_time_axis(axes, epochs)
     ref = res.meta["reference"]
     refdate = next(e["date"] for e in res.meta["epochs"] if e["id"] == ref)
-    fig.suptitle(f"{res.meta['survey']} \u2014 profile {profile}\n"
+    from .pictures import profile_title
+    fig.suptitle(f"{profile_title(res.meta['survey'], profile)}\n"
                  f"cumulative shift since the reference epoch {ref} ({refdate}); "
                  "error bars \u00b11 standard error", fontsize=11)
     if keep:

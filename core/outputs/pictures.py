@@ -74,6 +74,17 @@ def _title(meta):
     return meta.get("survey", ""), f"epochs {ep[0]} \u2192 {ep[1]}, method {meta.get('method')}"
 
 
+def profile_title(survey_name, profile_id):
+    """The survey's name with the profile, unless the name already names it
+    ("Example landslide, profile line P1" stays as it is for P1)."""
+    name = str(survey_name or "")
+    pid = str(profile_id)
+    words = name.replace(",", " ").split()
+    if pid in words and any(w.lower() == "profile" for w in words):
+        return name
+    return f"{name} \u2014 profile {pid}" if name else f"profile {pid}"
+
+
 def _strings(a):
     return np.asarray(a, dtype=object).astype(str)
 
@@ -755,7 +766,7 @@ def _label_ids(ax, ch, ids, role, fontsize=7):
 def _section_titles(fig, meta, p, pid, handles):
     t1, t2 = _title(meta)
     cl = p.get("common_line", ["?", "?"])
-    fig.suptitle(f"{t1} \u2014 profile {pid}\n{t2}", fontsize=11, weight="bold", y=0.985)
+    fig.suptitle(f"{profile_title(t1, pid)}\n{t2}", fontsize=11, weight="bold", y=0.985)
     fig.text(0.5, 0.925, f"common line {cl[0]} \u2192 {cl[1]}, grid azimuth "
              f"{p.get('azimuth_deg', float('nan')):.2f}\u00b0, length "
              f"{p.get('length_m', float('nan')):.1f} m; shifts in the common-line frame",
