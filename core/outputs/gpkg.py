@@ -22,6 +22,7 @@ value; ``meta_json`` holds the whole ``Results.meta``).
 """
 
 import json
+import math
 
 import numpy as np
 
@@ -178,6 +179,11 @@ def geodataframes(tables, crs, geometry_types=None):
 
 def _lineage_json(meta, exaggeration):
     def clean(o):
+        t = type(o)
+        if t is float:                      # the common case first (10^5 of them)
+            return o if math.isfinite(o) else None
+        if t is str or t is int or t is bool or o is None:
+            return o
         if isinstance(o, dict):
             return {str(k): clean(v) for k, v in o.items()}
         if isinstance(o, (list, tuple)):
@@ -186,7 +192,7 @@ def _lineage_json(meta, exaggeration):
             return float(o) if np.isfinite(o) else None
         if isinstance(o, np.integer):
             return int(o)
-        if isinstance(o, (str, int, bool)) or o is None:
+        if isinstance(o, (str, int, bool)):
             return o
         return str(o)
     d = clean(meta)
