@@ -11,6 +11,7 @@ import hashlib
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -380,3 +381,52 @@ def test_dark_targets_and_jpeg_plates(tmp_path, kind, limit):
     err = _position_errors(_record(tmp_path / "rec.csv"), pos)
     assert len(err) == 2 * 2 * 5
     assert np.sqrt((err ** 2).mean()) <= limit
+
+
+def test_a_record_whose_folder_is_missing_is_one_line_before_measuring(clean, tmp_path):
+    """`measure -o NOFOLDER/rec.csv`: one line, exit 2, checked before the images are
+    measured, so no chips are written either."""
+    chips = tmp_path / "chips"
+    rc, out, err = _cli(["measure", str(clean[0] / "image_survey.toml"), "-o",
+                         str(tmp_path / "nofolder" / "rec.csv"), "--chips", str(chips)])
+    assert rc == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert "does not exist" in err
+    assert not chips.exists()
+
+
+def test_a_run_that_fails_writes_no_chips(clean, tmp_path):
+    """The chips are renamed into place after the run's outputs: a run stopped by an
+    output that exists already leaves the chips folder empty."""
+    out, chips = tmp_path / "out", tmp_path / "chips"
+    out.mkdir()
+    (out / "results.csv").write_text("old")
+    rc, _, err = _cli(["run", str(clean[0] / "image_survey.toml"), "-o", str(out),
+                       "--no-pictures", "--chips", str(chips)])
+    assert rc == 2 and "exists already" in err, err
+    assert list(chips.iterdir()) == [] and (out / "results.csv").read_text() == "old"
+
+
+def test_a_chip_never_replaces_an_input(tmp_path):
+    """An image named as a chip would be, in the chips folder: refused, the image intact."""
+    from profileshift import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    (d / "plate1_ref.png").rename(d / "A1_plate1_O.png")
+    table = (d / "images.csv").read_text()
+    (d / "images.csv").write_text(table.replace("plate1_ref.png", "A1_plate1_O.png"))
+    before = (d / "A1_plate1_O.png").read_bytes()
+    rc, _, err = _cli(["measure", str(d / "survey.toml"), "-o", str(tmp_path / "rec.csv"),
+                       "--chips", str(d), "--overwrite"])
+    assert rc == 2 and "overwrite an input" in err and "A1_plate1_O.png" in err, err
+    assert (d / "A1_plate1_O.png").read_bytes() == before
+    assert not (tmp_path / "rec.csv").exists()
+
+
+def test_measuring_options_are_checked_on_any_run(tmp_path):
+    """A bad measuring option is one line and exit 2 also on a survey without images."""
+    from profileshift import demo_survey_path
+    rc, _, err = _cli(["run", str(demo_survey_path()), "-o", str(tmp_path / "o"),
+                       "--search-mm", "-1"])
+    assert rc == 2 and err == "profileshift: error: --search-mm: expected a number > 0, " \
+                              "got -1.0", err
+    assert not (tmp_path / "o").exists()

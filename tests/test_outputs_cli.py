@@ -489,3 +489,18 @@ def test_alpha_is_the_level_of_the_shift_test(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["profileshift: error: --alpha must lie between 0 and 1, got 1.5"]
     assert not (tmp_path / "bad").exists()
+
+
+def test_demo_alpha_reaches_its_many_series_part(tmp_path):
+    """`demo --alpha` is also the level of the four-series demo's velocity test: a
+    velocity is significant where one of its components' p-values is below it."""
+    import csv as _csv
+    for a in ("0.05", "0.6"):
+        out = tmp_path / a
+        assert main(["demo", "-o", str(out), "--format", "csv", "--no-pictures", "-q",
+                     "--alpha", a]) == 0
+        rows = list(_csv.DictReader(open(out / "epochs" / "velocities.csv")))
+        for r in rows:
+            p = min(float(r[f"p_v_{c}"]) for c in ("E", "N", "H"))
+            assert (r["significant_v"] == "true") == (p < float(a)), (a, r["id"], p)
+    assert any(0.05 < min(float(r[f"p_v_{c}"]) for c in "ENH") < 0.6 for r in rows)

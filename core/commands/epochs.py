@@ -5,10 +5,9 @@ line and exits 2 (the caller's handler); nothing is written then.
 """
 
 import argparse
-import math
 import os
 
-from .options import METHOD_CHOICES
+from .options import add_common_arguments, exaggeration, output_request, significance_level
 
 __all__ = ["add_command", "run_epochs", "run_demo_epochs", "DEMO_SUBDIR"]
 
@@ -30,21 +29,13 @@ def add_command(sub):
                    help="the survey file (omit with --demo)")
     e.add_argument("--demo", action="store_true",
                    help="use the bundled four-series example survey")
-    e.add_argument("-o", "--output", required=True, metavar="OUTDIR",
-                   help="output folder (created if missing)")
-    e.add_argument("--method", choices=list(METHOD_CHOICES),
-                   help="override the survey's [options] method")
-    e.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    add_common_arguments(e, alpha_help="significance level of the velocity test and of "
+                                       "the test of every pair's shifts (default 0.05)")
     e.add_argument("--no-pictures", action="store_true", help="write no history pictures")
     e.add_argument("--no-layers", action="store_true", help="write no epochs.gpkg")
-    e.add_argument("--scale", type=float, metavar="X",
+    e.add_argument("--scale", metavar="X",
                    help="exaggeration of the shift vectors in epochs.gpkg (> 0; default: "
                         "the largest shift of all epochs drawn at ~7%% of the site)")
-    e.add_argument("--alpha", type=float, default=0.05,
-                   help="level of the velocity test (default 0.05)")
-    g = e.add_mutually_exclusive_group()
-    g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
-    g.add_argument("-v", "--verbose", action="store_true", help="print more detail")
     e.set_defaults(handler=run_epochs)
 
 
@@ -57,11 +48,8 @@ def run_epochs(args):
     from ..outputs.writing import write_epoch_outputs
     if args.demo == bool(args.survey):
         raise SurveyError("give either SURVEY.toml or --demo", None, None, None)
-    if not 0 < args.alpha < 1:
-        raise SurveyError(f"--alpha must lie between 0 and 1, got {args.alpha}")
-    scale = getattr(args, "scale", None)
-    if scale is not None and not (math.isfinite(scale) and scale > 0):
-        raise SurveyError(f"--scale: the exaggeration must be a number > 0, got {scale!r}")
+    alpha = significance_level(args)
+    scale = exaggeration(getattr(args, "scale", None))
     if not getattr(args, "no_layers", False):
         from ..outputs.gpkg import need_libraries
         need_libraries()
@@ -69,14 +57,13 @@ def run_epochs(args):
     es = read_epoch_survey(path)
     for p in es.pairs:
         survey_grid_scale(p.survey)            # checks the CRS once per pair layout
-    res = reduce_epochs(es, method=args.method, grid_scale=survey_grid_scale,
-                        alpha=args.alpha)
+    res = reduce_epochs(es, method=args.method, grid_scale=survey_grid_scale, alpha=alpha)
     written = write_epoch_outputs(res, args.output, inputs=[os.path.abspath(path)]
                                   + list(es.table_paths.values()),
                                   overwrite=args.overwrite,
                                   pictures=not args.no_pictures,
                                   layers=not getattr(args, "no_layers", False),
-                                  scale=getattr(args, "scale", None))
+                                  scale=scale)
     say = (lambda *m: None) if args.quiet else print
     for w in res.meta["warnings"]:
         say(f"warning: {w}")
@@ -101,13 +88,13 @@ def run_epochs(args):
 
 def run_demo_epochs(args):
     """The four-series demo into ``args.output/epochs`` (the tail of ``profileshift demo``):
-    epochs.gpkg when the demo writes a GeoPackage, pictures unless --no-pictures."""
-    from .options import output_request
+    epochs.gpkg when the demo writes a GeoPackage, pictures unless --no-pictures, the
+    demo's --method and --alpha."""
     formats = output_request(args).formats
     ns = argparse.Namespace(
         survey=None, demo=True, output=os.path.join(args.output, DEMO_SUBDIR),
         method=getattr(args, "method", None), overwrite=getattr(args, "overwrite", False),
         no_pictures=getattr(args, "no_pictures", False), no_layers="gpkg" not in formats,
-        scale=None, alpha=0.05, quiet=getattr(args, "quiet", False),
+        scale=None, alpha=significance_level(args), quiet=getattr(args, "quiet", False),
         verbose=getattr(args, "verbose", False))
     return run_epochs(ns)

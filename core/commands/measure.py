@@ -8,11 +8,14 @@ and plate for checking.  ``profileshift run`` on such a survey measures first
 record is written whole or not at all.
 """
 
+import contextlib
 import os
 
+from .options import survey_inputs
 from ..input.errors import SurveyError
 
-__all__ = ["add_command", "add_measure_arguments", "measure_options", "measure_loaded"]
+__all__ = ["add_command", "add_measure_arguments", "measure_options", "measure_loaded",
+           "staged_chips"]
 
 
 def add_measure_arguments(sp):
@@ -77,32 +80,64 @@ def measure_options(args):
     return o
 
 
-def measure_loaded(survey, args, inputs=(), progress=None):
-    """Measure a survey read from a file naming images: (measured survey, Measurement).
+class _Chips:
+    """The chip writer of :func:`..measurement.measure.measure_survey`: each chip
+    staged in ``batch`` under its name, never over an input; ``keep`` is set when
+    the measurement fails, so that the chips so far are kept (the failing one last)."""
 
-    Writes the chips when ``args.chips`` is set (those measured before an error
-    too, so that the failing one can be looked at).
+    def __init__(self, batch, inputs):
+        self.batch, self.inputs, self.keep = batch, inputs, False
+
+    def __call__(self, aid, plate, point, imgs, where, status):
+        from ..measurement.chips import chip_name, chip_png
+        from ..outputs.atomic import check_not_input
+        name = chip_name(aid, plate, point)
+        check_not_input(os.path.join(self.batch.outdir, name), self.inputs)
+        self.batch.write(name, chip_png(aid, plate, point, imgs, where, status))
+
+
+@contextlib.contextmanager
+def staged_chips(args, inputs):
+    """The chips of ``--chips DIR`` for the block (None without the option).
+
+    The folder is checked first (made if missing; empty unless --overwrite).  The
+    chips are staged (:class:`..outputs.atomic.AtomicBatch`) and renamed into DIR
+    when the block ends well, or when the measurement fails (the chips so far, to
+    look at the failing one); any other error, e.g. a run's output that exists
+    already, leaves DIR as it was.
     """
-    from ..measurement.measure import measure_survey
-    opts = measure_options(args)
     chips_dir = getattr(args, "chips", None)
     if not chips_dir:
-        return measure_survey(survey, opts, progress=progress)
-    from ..measurement.chips import chip_name, chip_png
+        yield None
+        return
     from ..outputs.atomic import AtomicBatch, prepare_outdir
     prepare_outdir(chips_dir, [], True, inputs)
     if os.listdir(chips_dir) and not getattr(args, "overwrite", False):
         raise SurveyError("the chips folder is not empty; pass --overwrite to replace its "
                           "chips", chips_dir)
     with AtomicBatch(chips_dir) as batch:
-        def chip(aid, plate, point, imgs, where, status):
-            batch.write(chip_name(aid, plate, point),
-                        chip_png(aid, plate, point, imgs, where, status))
+        chips = _Chips(batch, inputs)
         try:
-            return measure_survey(survey, opts, chips=chip, progress=progress)
+            yield chips
         except SurveyError:
-            batch.commit()     # the chips so far, the failing one last
+            if chips.keep:
+                batch.commit()
             raise
+
+
+def measure_loaded(survey, args, chips=None, progress=None):
+    """Measure a survey read from a file naming images: (measured survey, Measurement).
+
+    ``chips`` from :func:`staged_chips` (or None) receives a chip per point and
+    plate; on a measurement error the chips measured so far are kept.
+    """
+    from ..measurement.measure import measure_survey
+    try:
+        return measure_survey(survey, measure_options(args), chips=chips, progress=progress)
+    except SurveyError:
+        if chips is not None:
+            chips.keep = True
+        raise
 
 
 def run_measure(args):
@@ -114,19 +149,23 @@ def run_measure(args):
         args.survey = demo_images_path()
     elif not args.survey:
         raise SurveyError("expected a survey file (SURVEY.toml), or --demo")
+    measure_options(args)               # the options checked before anything is read
     survey = read_survey(args.survey)
     if survey.options.get("images") is None:
         raise SurveyError("the survey names no images table in [tables] (images = "
                           "\"images.csv\"): nothing to measure", args.survey)
     out = args.output
-    inputs = [os.path.abspath(args.survey)] + list(survey.options["table_paths"].values())
+    inputs = survey_inputs(args.survey, survey)
     check_not_input(out, inputs)
     if os.path.isdir(out):
         raise SurveyError("expected a file name for the record, got a folder", out)
+    if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+        raise SurveyError("the folder of the record does not exist", out)
     if os.path.exists(out) and not args.overwrite:
         raise SurveyError("the record exists already; pass --overwrite to replace it", out)
-    measured, m = measure_loaded(survey, args, inputs)
-    write_atomic(out, m.csv_text())
+    with staged_chips(args, inputs) as chips:
+        _, m = measure_loaded(survey, args, chips)
+        write_atomic(out, m.csv_text())
     if not args.quiet:
         for r in m.lineage()["rejected"]:
             print(f"rejected: {r}")

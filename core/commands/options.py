@@ -6,6 +6,7 @@ numpy (``profileshift --help`` starts fast).
 """
 
 import math
+import os
 import sys
 
 from ..input.errors import SurveyError
@@ -13,22 +14,23 @@ from ..outputs.layer_names import LAYER_NAMES
 from ..outputs.writing import DEFAULT_FORMATS, FORMATS, OutputRequest
 
 __all__ = ["add_common_arguments", "add_output_arguments", "output_request", "progress_bar",
-           "significance_level",
-           "METHOD_CHOICES"]
+           "significance_level", "exaggeration", "survey_inputs", "METHOD_CHOICES"]
 
 METHOD_CHOICES = ("rigorous", "paper", "adjusted")
 
 
-def add_common_arguments(sp, methods=METHOD_CHOICES):
-    """-o, --method, --overwrite and -q/-v."""
+ALPHA_HELP = ("significance level of the test of every shift (moving or not) and of the "
+              "adjusted method's variance-factor test (default 0.05)")
+
+
+def add_common_arguments(sp, methods=METHOD_CHOICES, alpha_help=ALPHA_HELP):
+    """-o, --method, --overwrite, --alpha and -q/-v."""
     sp.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                     help="output folder (created if missing)")
     sp.add_argument("--method", choices=list(methods),
                     help="override the survey's [options] method")
     sp.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    sp.add_argument("--alpha", type=float, default=0.05, metavar="A",
-                    help="significance level of the test of every shift (moving or not) and "
-                         "of the adjusted method's variance-factor test (default 0.05)")
+    sp.add_argument("--alpha", type=float, default=0.05, metavar="A", help=alpha_help)
     g = sp.add_mutually_exclusive_group()
     g.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     g.add_argument("-v", "--verbose", action="store_true", help="print more detail")
@@ -40,6 +42,12 @@ def significance_level(args):
     if not (math.isfinite(alpha) and 0.0 < alpha < 1.0):
         raise SurveyError(f"--alpha must lie between 0 and 1, got {alpha}")
     return alpha
+
+
+def survey_inputs(path, survey):
+    """The input files of the survey read from ``path``, which no output may replace:
+    the survey file, its tables and the images they name (absolute paths)."""
+    return [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
 
 
 def add_output_arguments(sp):
@@ -67,7 +75,8 @@ def _split(values):
     return out
 
 
-def _scale(value):
+def exaggeration(value):
+    """The --scale of the parsed options (None: automatic), checked: a number > 0."""
     if value is None:
         return None
     try:
@@ -96,7 +105,7 @@ def output_request(args):
                               f"{', '.join(LAYER_NAMES[::-1])}")
     return OutputRequest(formats=list(dict.fromkeys(fmts)),
                          layers=[n for n in LAYER_NAMES[::-1] if n in lays],
-                         scale=_scale(getattr(args, "scale", None)),
+                         scale=exaggeration(getattr(args, "scale", None)),
                          pictures=not getattr(args, "no_pictures", False),
                          overwrite=getattr(args, "overwrite", False))
 

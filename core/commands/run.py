@@ -5,34 +5,40 @@ Bad input raises :class:`..input.errors.SurveyError`; :func:`.main.main` prints
 its one line and exits 2, and nothing is written then.
 """
 
-import os
-
-from .measure import add_measure_arguments, measure_loaded
+from .measure import add_measure_arguments, measure_loaded, measure_options, staged_chips
 from .options import (add_common_arguments, add_output_arguments, output_request, progress_bar,
-                      significance_level)
+                      significance_level, survey_inputs)
 
-__all__ = ["add_commands", "load_and_reduce", "run_survey", "add_picture_arguments",
-           "picture_request"]
+__all__ = ["add_commands", "load_survey", "reduce_loaded", "load_and_reduce", "run_survey",
+           "add_picture_arguments", "picture_request"]
 
 
 def add_commands(sub):
     """Register run, demo and check."""
     r = sub.add_parser("run", help="reduce a survey file", description="Reduce a survey "
-                       "(format profileshift/1) and write OUTDIR/results.csv.")
-    r.add_argument("survey", metavar="SURVEY.toml")
+                       "(format profileshift/1) and write OUTDIR/results.csv, "
+                       "OUTDIR/results.gpkg (styled QGIS layers), the site map "
+                       "OUTDIR/map.png and a section picture OUTDIR/profile_<id>.png per "
+                       "profile.  A survey naming images.csv is measured first; its "
+                       "record goes to OUTDIR/parallaxes.csv.")
+    r.add_argument("survey", metavar="SURVEY.toml", help="the survey file")
     add_common_arguments(r)
     add_output_arguments(r)
     add_picture_arguments(r)
     add_measure_arguments(r)
     r.set_defaults(handler=lambda args: run_survey(args, args.survey))
     d = sub.add_parser("demo", help="run the bundled example survey",
-                       description="Reduce the example survey shipped with profileshift.")
+                       description="Reduce the example survey shipped with profileshift "
+                                   "into OUTDIR (as 'run' does), then its four-series "
+                                   "example into OUTDIR/epochs (as 'epochs --demo' does).")
     add_common_arguments(d)
     add_output_arguments(d)
     add_picture_arguments(d)
     d.set_defaults(handler=run_demo)
-    c = sub.add_parser("check", help="validate a survey file without reducing it")
-    c.add_argument("survey", metavar="SURVEY.toml")
+    c = sub.add_parser("check", help="validate a survey file without reducing it",
+                       description="Read and check a survey file (format profileshift/1): "
+                                   "its tables and its CRS; write nothing.")
+    c.add_argument("survey", metavar="SURVEY.toml", help="the survey file")
     c.set_defaults(handler=check_survey)
 
 
@@ -61,18 +67,25 @@ def _say(args, *msg):
         print(*msg)
 
 
-def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05):
-    """Read, check and reduce a survey file: (survey, results).  A survey naming
-    images is measured first (the options in ``args``, see commands/measure.py);
-    ``alpha`` is the level of the significance tests."""
-    from ..input.crs import add_survey_crs_lineage, survey_grid_scale
+def load_survey(path, check_crs=True):
+    """Read and check a survey file: (survey, grid scale), the CRS checked with it
+    (``check_crs`` False: factor 1)."""
+    from ..input.crs import survey_grid_scale
     from ..input.survey import read_survey
-    from ..method.dispatch import reduce_survey
     survey = read_survey(path)
-    grid_scale = survey_grid_scale(survey) if check_crs else 1.0
+    return survey, (survey_grid_scale(survey) if check_crs else 1.0)
+
+
+def reduce_loaded(survey, grid_scale, method=None, progress=None, check_crs=True, args=None,
+                  alpha=0.05, chips=None):
+    """Reduce a survey read by :func:`load_survey`: (survey, results).  A survey naming
+    images is measured first (the options in ``args``, the chips to ``chips``, see
+    commands/measure.py) and the survey returned is the measured one; ``alpha`` is
+    the level of the significance tests."""
+    from ..input.crs import add_survey_crs_lineage
+    from ..method.dispatch import reduce_survey
     if survey.options.get("images") is not None:
-        survey, _ = measure_loaded(survey, args, [os.path.abspath(path)] + list(
-            survey.options.get("table_paths", {}).values()))
+        survey, _ = measure_loaded(survey, args, chips)
     res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress,
                         alpha=alpha)
     if "measurement" in survey.options:
@@ -83,17 +96,29 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None,
     return survey, res
 
 
+def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05):
+    """Read, check and reduce a survey file: (survey, results); see
+    :func:`reduce_loaded`."""
+    survey, grid_scale = load_survey(path, check_crs)
+    return reduce_loaded(survey, grid_scale, method, progress, check_crs, args, alpha)
+
+
 def run_survey(args, path):
-    """Reduce the survey at ``path`` and write the requested outputs."""
+    """Reduce the survey at ``path`` and write the requested outputs (and the chips of
+    a survey naming images, after the outputs: a run that fails writes none)."""
     from ..outputs.writing import pictures_note, write_outputs
     request = picture_request(args)
     alpha = significance_level(args)
+    measure_options(args)               # checked before anything is read
     bar = progress_bar(args)
-    survey, res = load_and_reduce(path, args.method, bar, args=args, alpha=alpha)
-    inputs = [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
-    if "measurement" in survey.options:     # the measured record beside the results
-        request.extra["parallaxes.csv"] = survey.options["measurement"].csv_text()
-    written = write_outputs(res, survey, args.output, request, inputs, bar)
+    survey, grid_scale = load_survey(path)
+    inputs = survey_inputs(path, survey)
+    with staged_chips(args, inputs) as chips:
+        survey, res = reduce_loaded(survey, grid_scale, args.method, bar, args=args,
+                                    alpha=alpha, chips=chips)
+        if "measurement" in survey.options:     # the measured record beside the results
+            request.extra["parallaxes.csv"] = survey.options["measurement"].csv_text()
+        written = write_outputs(res, survey, args.output, request, inputs, bar)
     for w in res.meta["warnings"]:
         _say(args, f"warning: {w}")
     note = pictures_note(res, request)

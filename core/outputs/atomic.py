@@ -46,8 +46,11 @@ def write_atomic(path, writer):
     ``writer`` may also be bytes or str (written as UTF-8).
     """
     d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part",
-                               dir=d)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part",
+                                   dir=d)
+    except OSError as e:        # no such folder, not writable
+        raise SurveyError(f"cannot write the output ({e.strerror or e})", path) from None
     os.close(fd)
     try:
         if callable(writer):
