@@ -1,13 +1,16 @@
 """History pictures: cumulative shifts against time, one picture per profile line.
 
-matplotlib is imported lazily here only (an edge of the package).
+matplotlib is imported lazily (by :mod:`.pictures`, whose figure and file-name
+helpers these pictures share).
 """
 
 import datetime as _dt
 
 import numpy as np
 
-__all__ = ["history_figure", "picture_name"]
+from ..input.tables import groups
+
+__all__ = ["history_figure", "history_rows", "picture_name"]
 
 PANELS = (("d_along_common", "along the common line (mm)"),
           ("d_across_common", "across the common line, right + (mm)"),
@@ -17,37 +20,44 @@ PANELS = (("d_along_common", "along the common line (mm)"),
 def picture_name(profile):
     """File name of the history picture of ``profile``: ``history_<profile>.png``, every
     character of the id other than a letter, a digit, ``-``, ``_`` or ``.`` as ``_``."""
-    return "history_" + "".join(ch if ch.isalnum() or ch in "-_." else "_"
-                                for ch in str(profile)) + ".png"
+    from .pictures import safe_name
+    return f"history_{safe_name(profile)}.png"
 
 
-def history_figure(res, profile, path, dpi=150):
+def history_rows(res):
+    """{profile id: its rows of ``res.series``}, the series grouped once for the
+    pictures of every profile (see :func:`history_figure`)."""
+    return dict(groups(res.series["profile"]))
+
+
+def history_figure(res, profile, path, dpi=150, rows=None):
     """Write the history picture of ``profile`` (an :class:`~.epochs.EpochResults`) to ``path`` (PNG).
 
     Three panels share the time axis: the cumulative shift along and across the
     profile's common line and the vertical shift, one line per benchmark with
-    1-sigma error bars; the reference epoch is the zero line.
+    1-sigma error bars; the reference epoch is the zero line.  ``rows``: the
+    profile's rows of the series (:func:`history_rows`; found here when omitted).
     """
     import matplotlib
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
+    from .pictures import _figure, profile_title
 
     s = res.series
-    keep = _benchmarks_to_draw(s, profile)
-    fig = Figure(figsize=(10.5, 8.2), constrained_layout=True)
+    if rows is None:
+        rows = np.flatnonzero(s["profile"] == profile)
+    keep = _benchmarks_to_draw(s, rows)
+    fig = _figure(10.5, 8.2, dpi, constrained_layout=True)
     axes = fig.subplots(len(PANELS), 1, sharex=True)
     n = max(len(keep), 1)
     colours = _colours(matplotlib, n)
-    dates_all = [_dt.date.fromisoformat(d) for d in dict.fromkeys(s["date"])]
+    epochs = res.meta["epochs"]
+    dates_all = [_dt.date.fromisoformat(e["date"]) for e in epochs]
     span = (max(dates_all) - min(dates_all)).days or 1
     jitter = _dt.timedelta(days=span * min(0.002, 0.02 / n))
-    epochs = res.meta["epochs"]
     for ax, (comp, label) in zip(axes, PANELS):
         _draw_panel(ax, s, comp, label, keep, colours, jitter, epochs)
     _label_time_axis(axes, epochs)
     ref = res.meta["reference"]
-    refdate = next(e["date"] for e in res.meta["epochs"] if e["id"] == ref)
-    from .pictures import profile_title
+    refdate = next(e["date"] for e in epochs if e["id"] == ref)
     fig.suptitle(f"{profile_title(res.meta['survey'], profile)}\n"
                  f"cumulative shift since the reference epoch {ref} ({refdate}); "
                  "error bars \u00b11 standard error", fontsize=11)
@@ -65,18 +75,16 @@ def history_figure(res, profile, path, dpi=150):
     fig.savefig(path, dpi=dpi, format="png")
 
 
-def _benchmarks_to_draw(s, profile):
-    """(id, series rows) of the benchmarks of ``profile`` with any value after the
-    reference epoch, ordered by chainage; the profile's rows grouped once."""
-    rows = np.flatnonzero(s["profile"] == profile)
-    groups = {}
-    for r, bid in zip(rows.tolist(), s["id"][rows].tolist()):
-        groups.setdefault(bid, []).append(r)
+def _benchmarks_to_draw(s, rows):
+    """(id, series rows) of the benchmarks among ``rows`` (one profile's) with any
+    value after the reference epoch, ordered by chainage."""
+    rows = np.asarray(rows, dtype=np.int64)
     keep = []
-    for bid, idx in groups.items():
+    for bid, idx in groups(s["id"][rows]):
+        idx = rows[idx]
         if np.isfinite(s["dE_mm"][idx][1:]).any():
-            keep.append((np.nan_to_num(s["chainage_m"][idx][0], nan=1e99), bid))
-    return [(bid, np.array(groups[bid], dtype=np.int64)) for _, bid in sorted(keep)]
+            keep.append((np.nan_to_num(s["chainage_m"][idx][0], nan=1e99), bid, idx))
+    return [(bid, idx) for _, bid, idx in sorted(keep, key=lambda k: k[:2])]
 
 
 def _colours(matplotlib, n):

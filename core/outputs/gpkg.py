@@ -46,7 +46,7 @@ def need_libraries():
         import shapely  # noqa: F401
     except ImportError as e:
         raise SurveyError(f"writing layers needs geopandas, pyogrio and shapely ({e.name} "
-                          "is missing): pip install 'profileshift[maps]'") from None
+                          "is missing): pip install profileshift") from None
 
 
 def _const(n, v, dtype=object):

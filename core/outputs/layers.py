@@ -116,7 +116,7 @@ def ellipse_parameters(cov_EE, cov_EN, cov_NN, confidence=None, k_sigma=1.0):
 
     ``confidence`` None gives the standard (1-sigma) ellipse times ``k_sigma``;
     a probability (e.g. 0.95) scales it by ``sqrt(chi2_p(2))`` (known variance).
-    The eigen-decomposition is :func:`profileshift.significance.error_ellipse`.
+    The eigen-decomposition is :func:`..statistics.significance.error_ellipse`.
     """
     Q = np.empty(np.shape(cov_EE) + (2, 2))
     Q[..., 0, 0], Q[..., 1, 1] = _f(cov_EE), _f(cov_NN)

@@ -29,6 +29,7 @@ import numpy as np
 
 from . import layers as L
 from ..input.errors import SurveyError
+from ..input.tables import groups
 
 __all__ = ["map_picture", "profile_picture", "section_pictures", "section_picture_names",
            "SectionPainter", "safe_name",
@@ -57,11 +58,11 @@ def need_matplotlib():
                           "or pass --no-pictures") from None
 
 
-def _figure(width_in, height_in, dpi):
-    """A matplotlib Figure outside pyplot (nothing global to leak)."""
+def _figure(width_in, height_in, dpi, **kw):
+    """A matplotlib Figure outside pyplot (nothing global to leak, no backend chosen)."""
     need_matplotlib()
     from matplotlib.figure import Figure
-    return Figure(figsize=(width_in, height_in), dpi=dpi)
+    return Figure(figsize=(width_in, height_in), dpi=dpi, **kw)
 
 
 def _save(fig, path, dpi):
@@ -87,17 +88,6 @@ def profile_title(survey_name, profile_id):
 
 def _strings(a):
     return np.asarray(a, dtype=object).astype(str)
-
-
-def _groups(keys):
-    """{key: row indices} of an array of keys, by one stable sort."""
-    keys = np.asarray(keys)
-    if not len(keys):
-        return {}
-    order = np.argsort(keys, kind="stable")
-    k = keys[order]
-    cut = np.flatnonzero(k[1:] != k[:-1]) + 1
-    return {str(g[0]): idx for g, idx in zip(np.split(k, cut), np.split(order, cut))}
 
 
 # ---- the site map -----------------------------------------------------------------
@@ -182,7 +172,7 @@ def map_picture(results, path, exaggeration=None, dpi=150, terrain=None):
     handles = []
     if terrain is not None:
         handles += _draw_hillshade(ax, terrain, xlim, ylim)
-    rows_by_profile = _groups(_strings(results.columns["profile"]))
+    rows_by_profile = dict(groups(_strings(results.columns["profile"])))
     handles += _draw_profiles(ax, meta)
     handles += _draw_alignments(ax, meta, d, rows_by_profile)
     handles += _draw_vectors(ax, d)
@@ -300,18 +290,23 @@ def _draw_ellipses(ax, d, c):
                    + (f" (a \u2264 {amax:.1f} mm)" if math.isfinite(amax) else ""))]
 
 
-def _draw_roles(ax, d):
+def _role_handles(role):
+    """Legend entries of the roles present in ``role``, in :data:`ROLE_STYLE`'s order
+    and colours (benchmarks white, as on the map and in the section)."""
     from matplotlib.lines import Line2D
+    return [Line2D([], [], marker=mk, ls="none", mfc=fc, mec="#111111", markersize=7,
+                   label=lab)
+            for r, (mk, fc, _, lab) in ROLE_STYLE.items() if (role == r).any()]
+
+
+def _draw_roles(ax, d):
     shrink = 1.0 if len(d.E) <= 500 else (0.25 if len(d.E) <= 3000 else 0.08)
-    out = []
     for r, (mk, fc, sz, lab) in ROLE_STYLE.items():
         sel = d.role == r
         if sel.any():
             ax.scatter(d.E[sel], d.N[sel], marker=mk, s=sz * shrink, c=fc,
                        edgecolors="#111111", linewidths=0.8 * math.sqrt(shrink), zorder=7)
-            out.append(Line2D([], [], marker=mk, ls="none", mfc=fc, mec="#111111",
-                              markersize=7, label=lab))
-    return out
+    return _role_handles(d.role)
 
 
 def _label_benchmarks(ax, d):
@@ -541,8 +536,7 @@ class ProfileRows:
         self.info = info
         ch = np.asarray(c["chainage_m"], float)
         order = np.lexsort((np.nan_to_num(ch, nan=np.inf), prof))
-        groups = _groups(prof[order])
-        self.rows = {k: order[v] for k, v in groups.items()}
+        self.rows = {k: order[v] for k, v in groups(prof[order])}
         az_of = np.array([info.get(p, {}).get("azimuth_deg", 0.0) for p in self.ids], float)
         code = {p: i for i, p in enumerate(self.ids)}
         az = az_of[np.array([code.get(p, 0) for p in prof], int)] if len(prof) else az_of[:0]
@@ -592,8 +586,8 @@ def section_pictures(results, targets, dpi=110, terrain=None, progress=None):
 
 def profile_picture(results, path, profile=None, dpi=110, terrain=None):
     """Write the section picture of one profile (default: the first) to ``path``."""
-    pid = profile if profile is not None else ProfileRows(results).ids[0]
-    section_pictures(results, [(pid, path)], dpi=dpi, terrain=terrain)
+    painter = SectionPainter(results, dpi, terrain)
+    painter.write(profile if profile is not None else painter.rows.ids[0], path)
 
 
 SECTION_PANELS = (("d_across_common_mm", "sigma_across", "across (mm)\nright of the line +",
@@ -640,15 +634,13 @@ def _section_figure(fig, axes, results, pr, pid, terrain):
     role = _strings(c["role"])[rows]
     ch = np.asarray(c["chainage_m"], float)[rows]
     _draw_section(axes[0], results, rows, role, ch, p, terrain)
-    handles = None
     for ax, (col, sig, label, colour) in zip(axes[1:], SECTION_PANELS):
         err = getattr(pr, sig)[rows] if sig.startswith("sigma") \
             else np.asarray(c[sig], float)[rows]
-        hs = _draw_component(ax, ch, np.asarray(c[col], float)[rows], err, role, colour, label)
-        handles = handles or hs
+        _draw_component(ax, ch, np.asarray(c[col], float)[rows], err, role, colour, label)
     _mark_ends(axes[1:], ch, role)
     _label_ids(axes[0], ch, _strings(c["id"])[rows], role)
-    _section_titles(fig, meta, p, pid, handles)
+    _section_titles(fig, meta, p, pid, _role_handles(role))
 
 
 def _draw_section(ax, results, rows, role, ch, p, terrain):
@@ -673,7 +665,7 @@ def _draw_section(ax, results, rows, role, ch, p, terrain):
                   angles="xy", scale_units="xy", scale=1.0, color="#c0392b", units="inches",
                   width=0.02, headwidth=3.6, headlength=4.6, headaxislength=4.2,
                   minlength=0.0, zorder=4, label=f"shift (along, vertical) \u00d7 {ex:g}")
-    _scatter_roles(ax, ch, H, role, "white", 0.8, legend=False)
+    _scatter_roles(ax, ch, H, role, "white", 0.8)
     fin = ch[np.isfinite(ch)]
     x0, x1 = min(0.0, *fin) if len(fin) else 0.0, max(length, *fin) if len(fin) else length
     ax.set_xlim(x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0))
@@ -709,16 +701,15 @@ def _vertical_exaggeration(ax):
     return (bbox.height / (y1 - y0)) / (bbox.width / (x1 - x0))
 
 
-def _scatter_roles(ax, x, y, role, bench_colour, scale, legend=True):
-    hs = []
-    for rr, (mk, fc, sz, rl) in ROLE_STYLE.items():
+def _scatter_roles(ax, x, y, role, bench_colour, scale):
+    """The points of each role (benchmarks in ``bench_colour``); unlabelled: the
+    picture's legend is :func:`_role_handles`."""
+    for rr, (mk, fc, sz, _) in ROLE_STYLE.items():
         s = role == rr
         if s.any():
-            hs.append(ax.scatter(x[s], y[s], marker=mk, s=sz * scale,
-                                 c=bench_colour if rr == "benchmark" else fc,
-                                 edgecolors="#111111", linewidths=0.7, zorder=5,
-                                 label=rl if legend else "_nolegend_"))
-    return hs
+            ax.scatter(x[s], y[s], marker=mk, s=sz * scale,
+                       c=bench_colour if rr == "benchmark" else fc,
+                       edgecolors="#111111", linewidths=0.7, zorder=5, label="_nolegend_")
 
 
 def _draw_component(ax, ch, y, err, role, colour, label):
@@ -727,12 +718,11 @@ def _draw_component(ax, ch, y, err, role, colour, label):
     ax.plot(ch, y, "-", color=colour, lw=1.0, alpha=0.5, zorder=2)
     ax.errorbar(ch, y, yerr=np.where(np.isfinite(err), err, 0.0), fmt="none", ecolor=colour,
                 elinewidth=1.2, capsize=3, zorder=3)
-    hs = _scatter_roles(ax, ch, y, role, colour, 0.8)
+    _scatter_roles(ax, ch, y, role, colour, 0.8)
     ax.set_ylabel(label, fontsize=9)
     ylo, yhi = ax.get_ylim()
     pad = 0.12 * (yhi - ylo)
     ax.set_ylim(ylo - pad, yhi + pad)
-    return hs
 
 
 def _mark_ends(axes, ch, role):

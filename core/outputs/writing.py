@@ -25,7 +25,7 @@ from .progress import ProgressBar
 from ..input.errors import SurveyError
 
 __all__ = ["OutputRequest", "write_outputs", "write_epoch_outputs", "output_names",
-           "picture_plan", "pictures_note", "open_terrain", "PROFILE_PICTURE_LIMIT",
+           "picture_plan", "pictures_note", "PROFILE_PICTURE_LIMIT",
            "FORMATS", "DEFAULT_FORMATS", "PICTURES", "TermAsInterrupt"]
 
 FORMATS = ("csv", "gpkg", "geojson", "shp")
@@ -150,18 +150,19 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     prepare_outdir(outdir, names, request.overwrite, inputs)
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
-    terrain = open_terrain(request.dem, results) if pictures and request.dem else None
+    terrain = None
+    if pictures and request.dem:
+        from .dem import open_dem
+        terrain = open_dem(request.dem, results)
 
     # ---- compute everything in memory --------------------------------------
-    from . import gpkg as G
-    frames = None
-    ex = scale
-    if geo or pictures:
-        tables = G.layer_tables(results, layers if geo else ("vectors",), exaggeration=scale)
+    frames, ex = None, scale
+    if geo:
+        from . import gpkg as G
+        tables = G.layer_tables(results, layers, exaggeration=scale)
         ex = tables["exaggeration"]
-        if geo:
-            frames = G.geodataframes(tables, results.meta.get("crs"))
-    results.meta["exaggeration"] = ex
+        frames = G.geodataframes(tables, results.meta.get("crs"))
+    results.meta["exaggeration"] = ex     # the layers'; the map states its own
 
     done = [0]
 
@@ -183,14 +184,6 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
                 written.append(name)
     bar.close()
     return [os.path.join(outdir, n) for n in written]
-
-
-def open_terrain(dem, results):
-    """The :class:`.terrain.Terrain` of the DEM file ``dem`` over the site of ``results``
-    (checked: readable, with a CRS the survey's can be transformed to, covering every
-    benchmark); SurveyError naming the file otherwise."""
-    from .dem import open_dem
-    return open_dem(dem, results)
 
 
 def _write_pictures(batch, results, scale, sections, terrain, tick):
@@ -261,7 +254,9 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
             if layers:
                 batch.write(GPKG_NAME, lambda p: write_epochs_gpkg(p, res, tables))
             if pics:
-                from .epochs_plot import history_figure
+                from .epochs_plot import history_figure, history_rows
+                rows = history_rows(res)         # the series grouped once
                 for pid, n in zip(profiles, pics):
-                    batch.write(n, lambda p, pid=pid: history_figure(res, pid, p))
+                    batch.write(n, lambda p, pid=pid: history_figure(
+                        res, pid, p, rows=rows.get(pid, ())))
     return [os.path.join(out, n) for n in names]
