@@ -430,3 +430,26 @@ def test_measuring_options_are_checked_on_any_run(tmp_path):
     assert rc == 2 and err == "profileshift: error: --search-mm: expected a number > 0, " \
                               "got -1.0", err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_written_record_reduces_to_the_same_results(noisy, tmp_path):
+    """The record written beside the results is the one reduced: a survey naming that
+    parallaxes.csv (and the tolerance the lineage states) gives results.csv anew, cell
+    for cell, but for the quality columns of the image run."""
+    d = noisy[0]
+    from profileshift.outputs.gpkg import read_lineage
+    assert main(["run", str(d / "image_survey.toml"), "-o", str(tmp_path / "img"), "-q",
+                 "--no-pictures"]) == 0
+    tol = read_lineage(tmp_path / "img" / "results.gpkg")["measurement"]["pass_tolerance_mm"]
+    shutil.copy(tmp_path / "img" / "parallaxes.csv", d / "written.csv")
+    toml = (d / "image_survey.toml").read_text().replace('images = "images.csv"',
+                                                         'parallaxes = "written.csv"')
+    assert "written.csv" in toml and "pass_tolerance_mm" not in toml
+    toml = toml.replace("[options]", f"[options]\npass_tolerance_mm = {tol!r}")
+    (d / "written.toml").write_text(toml)
+    assert main(["run", str(d / "written.toml"), "-o", str(tmp_path / "rec"), "-q",
+                 "--no-pictures", "--format", "csv"]) == 0
+    a, b = _record(tmp_path / "img" / "results.csv"), _record(tmp_path / "rec" / "results.csv")
+    quality = {"min_correlation", "max_m_parallax_mm"}
+    assert set(a[0]) - set(b[0]) == quality
+    assert [{k: r[k] for k in b[0]} for r in a] == b

@@ -45,6 +45,8 @@ QUALITY_COLUMNS = ["correlation", "m_px_mm", "m_pz_mm", "ref_col_px", "ref_row_p
                    "cur_col_px", "cur_row_px"]
 #: pass tolerance of an image survey whose [options] give none, in pixels
 DIGITAL_TOLERANCE_PX = 0.5
+#: decimals of the written (and reduced) record, mm: 10 nm
+RECORD_DECIMALS = 5
 
 
 @dataclass
@@ -106,16 +108,13 @@ class Measurement:
     n_points: int = 0
     megapixels: float = 0.0
 
-    def csv_text(self, decimals=5):
-        """The record as CSV text (format 1 plus the quality columns)."""
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
+    def csv_text(self, decimals=RECORD_DECIMALS):
+        """The record as CSV text (format 1 plus the quality columns), written as
+        results.csv is (:func:`..method.table_text.csv_text`): floats to ``decimals``,
+        empty where not finite."""
+        from ..method.table_text import csv_text
         names = RECORD_COLUMNS + QUALITY_COLUMNS
-        w.writerow(names)
-        cols = [self.columns[n] for n in names]
-        for i in range(len(cols[0])):
-            w.writerow([_cell(c[i], decimals) for c in cols])
-        return buf.getvalue()
+        return csv_text(names, [np.asarray(self.columns[n]) for n in names], decimals)
 
     def lineage(self, record_name="parallaxes.csv"):
         """The facts the results' lineage carries."""
@@ -125,12 +124,6 @@ class Measurement:
                     rejected=[f"{i.point} on plate {i.plate} of {i.alignment} ({i.epoch}): "
                               f"{i.detail}" for i in self.rejected],
                     frames=self.frames)
-
-
-def _cell(v, decimals):
-    if isinstance(v, float):
-        return "" if not math.isfinite(v) else f"{v:.{decimals}f}"
-    return str(v)
 
 
 def digital_pass_tolerance(images):
@@ -309,7 +302,7 @@ def _measure_point(imgs, pf, pred, keys, g, anchor, opts, is_target, hint=None):
         where[e] = (c.c[0], c.c[1], c.window, True)
         mm[e] = dict(pred=(pred[xk][g], pred[zk][g]),
                      mm=tuple(float(v) for v in pf[e].to_mm(*c.c)))
-    r = correlation(imgs[0], cen[0], imgs[1], cen[1], found[0].polarity)
+    r = correlation(imgs[0], cen[0], imgs[1], cen[1])
     if not r >= opts.min_correlation:
         epoch = _culprit(found, cen)
         return None, (epoch, "low correlation", f"the epochs' signals correlate at "
@@ -364,12 +357,14 @@ def _rows(aid, plate, results):
 
 
 def _measured_survey(survey, images, m):
-    """The survey rebuilt with the measured record (the tolerance set for it)."""
+    """The survey rebuilt with the measured record (the tolerance set for it): the
+    record as :meth:`Measurement.csv_text` writes it, so that reducing the written
+    parallaxes.csv gives the same results."""
     from ..input.survey import build_survey
     name = f"parallaxes.csv (measured from {images.name})"
     _check_points_left(survey, m)
-    rows = [[_cell(m.columns[n][i], 9) for n in RECORD_COLUMNS]
-            for i in range(len(m.columns["id"]))]
+    k = len(RECORD_COLUMNS)
+    rows = [r[:k] for r in csv.reader(io.StringIO(m.csv_text()))][1:]
     record = RawTable(name, RECORD_COLUMNS, rows)
     data = dict(images.data)
     data["options"] = dict(data.get("options") or {}, pass_tolerance_mm=m.pass_tolerance_mm)

@@ -11,7 +11,10 @@ import numpy as np
 
 from ..input.errors import SurveyError
 
-__all__ = ["load_grey", "sha256", "need_pillow"]
+__all__ = ["load_grey", "sha256", "need_pillow", "NEED_MESSAGE"]
+
+#: what a measurement without Pillow or SciPy says
+NEED_MESSAGE = "measuring images needs Pillow and SciPy: pip install pillow scipy"
 
 
 def need_pillow():
@@ -19,8 +22,7 @@ def need_pillow():
     try:
         from PIL import Image
     except ImportError:
-        raise SurveyError("measuring images needs Pillow and SciPy: pip install pillow scipy"
-                          ) from None
+        raise SurveyError(NEED_MESSAGE) from None
     return Image
 
 

@@ -5,13 +5,13 @@
   range of scales (``scipy.ndimage.gaussian_laplace``) on the window, block
   averaged when the radius is large; its significance against the noise of
   the window.
-* :func:`centre_fits`: the signal's centre as the centroid of the
-  background-subtracted signal (a plane fitted to an annulus around it,
-  one robust pass), iterated to its fixed point under a soft-edged window.
-  It is fitted three times: on all pixels, and on each of the two
-  checkerboard pixel sets.  The two half-set fits use disjoint pixels, so
-  their noise is independent: they are the forward and backward passes.
-  Each fit reports its standard error from the noise of its annulus.
+* :func:`centre_fits`: the signal's centre from a least-squares fit of a
+  blurred disk on a plane (Levenberg-Marquardt, ``scipy.optimize``):
+  first on all pixels of a chip around the signal found, then, on a chip
+  re-centred there, on each of the two checkerboard pixel sets.  The two
+  half-set fits use disjoint pixels, so their noise is independent: they
+  are the forward and backward passes.  Each fit reports its standard
+  error from its residuals.
 * :func:`correlation`: the normalised cross-correlation of the two epochs'
   background-subtracted signals, each on its own centre
   (``scipy.ndimage.map_coordinates``): the quality of the match.
@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .rasters import NEED_MESSAGE
 from ..input.errors import SurveyError
 
 __all__ = ["Found", "Centre", "find_signal", "centre_fits", "correlation", "need_scipy",
@@ -41,8 +42,7 @@ def need_scipy():
     try:
         from scipy import ndimage
     except ImportError:
-        raise SurveyError("measuring images needs SciPy and Pillow: pip install scipy pillow"
-                          ) from None
+        raise SurveyError(NEED_MESSAGE) from None
     return ndimage
 
 
@@ -62,9 +62,10 @@ class Found:
 
 @dataclass
 class Centre:
-    """Sub-pixel centres: ``c`` (col, row) on all pixels, ``half`` [(col, row), (col, row)]
-    on the two checkerboard sets; ``sigma`` and ``sigma_half`` their standard errors (px,
-    per axis), ``noise`` the pixel noise, ``window`` the window radius (px)."""
+    """Sub-pixel centres: ``half`` [(col, row), (col, row)] on the two checkerboard
+    sets and ``c`` their mean; ``sigma_half`` and ``sigma`` their standard errors (px,
+    per axis); ``noise`` the residual RMS and ``plane`` the background (a0, a1, a2 in
+    image px) of the fit on all pixels; ``window`` the half-sets' chip half-size (px)."""
     c: tuple
     sigma: tuple
     half: list
@@ -217,7 +218,9 @@ def _disk_model(p, dx, dy, want_jac):
 def _fit_one(chip, lo_c, lo_r, start, radius, polarity, parity):
     """Least-squares blurred-disk fit on one pixel set of ``chip`` (parity None: all).
 
-    Returns ((col, row), (sigma_col, sigma_row), noise, plane) or None.
+    Returns ((col, row), (sigma_col, sigma_row), noise, plane, parameters) or None:
+    the centre in image px, its standard errors, the residual RMS, the plane
+    (a0, a1, a2) in image px and the fitted parameters of :func:`_disk_model`.
     """
     from scipy.optimize import least_squares
     yy, xx = np.mgrid[0:chip.shape[0], 0:chip.shape[1]]
@@ -288,7 +291,7 @@ def centre_fits(img, found, window=None):
                   float(half), full[3])
 
 
-def correlation(ref, cref, cur, ccur, polarity):
+def correlation(ref, cref, cur, ccur):
     """Normalised cross-correlation of the two epochs' signals within the window of
     ``cref`` (a :class:`Centre`), the current image sampled at the same offsets from
     its own centre ``ccur`` (cubic spline)."""
