@@ -7,8 +7,6 @@ handler); nothing is written then.  The output is written atomically.
 """
 
 import argparse
-import csv
-import io
 import math
 import os
 
@@ -170,23 +168,12 @@ def _grid_scale(args, station):
 
 
 def stereo_csv_text(columns, decimals=DECIMALS):
-    """CSV text of :func:`.stereo.stereopair_results` columns."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    names = list(columns)
-    w.writerow(names)
-    n = len(columns["id"])
-    for i in range(n):
-        row = []
-        for k in names:
-            v = columns[k][i]
-            if k == "id":
-                row.append(str(v))
-            else:
-                v = float(v)
-                row.append(f"{v:.{decimals}f}" if math.isfinite(v) else "")
-        w.writerow(row)
-    return buf.getvalue()
+    """CSV text of :func:`.stereo.stereopair_results` columns, written as results.csv
+    is (:func:`..method.table_text.csv_text`): floats to ``decimals``, empty where not
+    finite."""
+    import numpy as np
+    from ..method.table_text import csv_text
+    return csv_text(list(columns), [np.asarray(v) for v in columns.values()], decimals)
 
 
 def _check_numbers(args):
