@@ -1,7 +1,7 @@
 """``profileshift stereo``: a stereopair measurement table -> OUTDIR/stereopair.csv.
 
 Registered by :mod:`.main` through :func:`add_command`.  The numbers come from
-:func:`.stereo.stereopair_results` (Blyumin's stereopair coordinates, see
+:func:`..method.stereo.stereopair_results` (Blyumin's stereopair coordinates, see
 docs/stereopair.md).  Bad input prints one line and exits 2 (the caller's
 handler); nothing is written then.  The output is written atomically.
 """
@@ -168,7 +168,7 @@ def _grid_scale(args, station):
 
 
 def stereo_csv_text(columns, decimals=DECIMALS):
-    """CSV text of :func:`.stereo.stereopair_results` columns, written as results.csv
+    """CSV text of :func:`..method.stereo.stereopair_results` columns, written as results.csv
     is (:func:`..method.table_text.csv_text`): floats to ``decimals``, empty where not
     finite."""
     import numpy as np

@@ -26,7 +26,7 @@ import csv
 import io
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -120,7 +120,7 @@ class Measurement:
         """The facts the results' lineage carries."""
         return dict(record=record_name, images=self.images,
                     pass_tolerance_mm=self.pass_tolerance_mm,
-                    options={k: getattr(self.options, k) for k in MeasureOptions.__dataclass_fields__},
+                    options=asdict(self.options),
                     rejected=[f"{i.point} on plate {i.plate} of {i.alignment} ({i.epoch}): "
                               f"{i.detail}" for i in self.rejected],
                     frames=self.frames)

@@ -5,7 +5,7 @@ written by :func:`write_epochs_gpkg` through :mod:`.gpkg` and styled by
 ``core/data/styles/<layer>.qml``):
 
 * ``series`` - one point per benchmark and epoch at its reference position:
-  every column of :attr:`.epochs.EpochResults.series` (cumulative shifts with
+  every column of :attr:`..method.epochs.EpochResults.series` (cumulative shifts with
   their standard errors, increments), ``date`` and ``next_date`` as date-time
   fields (the epoch's date and the next epoch's; empty for the last epoch), the
   horizontal shift and its azimuth, and the exaggerated displacement (the
@@ -14,7 +14,7 @@ written by :func:`write_epochs_gpkg` through :mod:`.gpkg` and styled by
   exaggeration x cumulative horizontal shift, one per benchmark and epoch after
   the reference epoch (where the shift is known), with the dates;
 * ``velocities`` - points at the reference positions: every column of
-  :attr:`.epochs.EpochResults.velocities` (velocity components with standard
+  :attr:`..method.epochs.EpochResults.velocities` (velocity components with standard
   errors, t tests, accelerations), ``first_date``/``last_date`` as date-time
   fields, ``moving`` (the velocity is significant at the level alpha) and
   ``status`` (``moving``, ``not significant``, ``no data``).
@@ -57,7 +57,7 @@ def epoch_layer_tables(res, exaggeration=None):
 
     Parameters
     ----------
-    res : :class:`.epochs.EpochResults`
+    res : :class:`..method.epochs.EpochResults`
     exaggeration : float, optional
         Drawing factor of the vectors; default
         :func:`.layers.choose_exaggeration` of all epochs' horizontal shifts.

@@ -31,7 +31,8 @@ def history_rows(res):
 
 
 def history_figure(res, profile, path, dpi=150, rows=None):
-    """Write the history picture of ``profile`` (an :class:`~.epochs.EpochResults`) to ``path`` (PNG).
+    """Write the history picture of ``profile`` of ``res`` (an
+    :class:`~..method.epochs.EpochResults`) to ``path`` (PNG).
 
     Three panels share the time axis: the cumulative shift along and across the
     profile's common line and the vertical shift, one line per benchmark with
