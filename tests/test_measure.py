@@ -453,3 +453,16 @@ def test_the_written_record_reduces_to_the_same_results(noisy, tmp_path):
     quality = {"min_correlation", "max_m_parallax_mm"}
     assert set(a[0]) - set(b[0]) == quality
     assert [{k: r[k] for k in b[0]} for r in a] == b
+
+
+@pytest.mark.parametrize("bad", [dict(search_mm=0.0), dict(min_correlation=1.5),
+                                 dict(min_significance=float("nan")),
+                                 dict(fiducial_tolerance_mm=-1.0),
+                                 dict(fiducial_transform="bilinear")])
+def test_measure_survey_checks_its_options(bad):
+    """The options are checked where they are used, for every caller (the plugin's
+    algorithm, the API), with the field named: before any image is read."""
+    from profileshift import SurveyError, demo_images_path, read_survey
+    from profileshift.measurement.measure import MeasureOptions, measure_survey
+    with pytest.raises(SurveyError, match=f"^{list(bad)[0]}: expected"):
+        measure_survey(read_survey(demo_images_path()), MeasureOptions(**bad))

@@ -63,7 +63,8 @@ def add_command(sub):
 
 
 def measure_options(args):
-    """:class:`..measurement.measure.MeasureOptions` of the parsed arguments."""
+    """:class:`..measurement.measure.MeasureOptions` of the parsed arguments, checked
+    (SurveyError naming the option)."""
     from ..measurement.measure import MeasureOptions
     if not hasattr(args, "search_mm"):
         return MeasureOptions()
@@ -71,13 +72,7 @@ def measure_options(args):
                        min_significance=args.min_significance, keep_going=args.keep_going,
                        fiducial_transform=args.fiducial_transform,
                        fiducial_tolerance_mm=args.fiducial_tolerance_mm)
-    for name, v in (("--search-mm", o.search_mm), ("--min-significance", o.min_significance),
-                    ("--fiducial-tolerance-mm", o.fiducial_tolerance_mm)):
-        if not v > 0:
-            raise SurveyError(f"{name}: expected a number > 0, got {v}")
-    if not -1.0 <= o.min_correlation <= 1.0:
-        raise SurveyError(f"--min-correlation: expected -1 to 1, got {o.min_correlation}")
-    return o
+    return o.check({k: "--" + k.replace("_", "-") for k in vars(o)})
 
 
 class _Chips:

@@ -75,6 +75,23 @@ class MeasureOptions:
     fiducial_transform: str = "affine"
     fiducial_tolerance_mm: float = 0.025
 
+    def check(self, names=None):
+        """SurveyError naming the first value out of its range (``names``: the name
+        of each field in the message, e.g. the command's option; default the field's)."""
+        from .plate_frame import TRANSFORMS
+        name = lambda k: (names or {}).get(k, k)  # noqa: E731
+        for k in ("search_mm", "min_significance", "fiducial_tolerance_mm"):
+            v = getattr(self, k)
+            if not v > 0:
+                raise SurveyError(f"{name(k)}: expected a number > 0, got {v}")
+        if not -1.0 <= self.min_correlation <= 1.0:
+            raise SurveyError(f"{name('min_correlation')}: expected -1 to 1, got "
+                              f"{self.min_correlation}")
+        if self.fiducial_transform not in TRANSFORMS:
+            raise SurveyError(f"{name('fiducial_transform')}: expected one of "
+                              f"{', '.join(TRANSFORMS)}, got {self.fiducial_transform!r}")
+        return self
+
 
 @dataclass
 class Issue:
@@ -160,7 +177,7 @@ def measure_survey(survey, options=None, chips=None, progress=None):
     SurveyError
         Every bad-input case of the images (docs/measure.md).
     """
-    opts = options or MeasureOptions()
+    opts = (options or MeasureOptions()).check()
     images = survey.options.get("images")
     if images is None:
         raise SurveyError("the survey names no images table to measure",
