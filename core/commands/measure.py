@@ -11,7 +11,7 @@ record is written whole or not at all.
 import contextlib
 import os
 
-from .options import survey_inputs
+from .options import progress_bar, survey_inputs
 from ..input.errors import SurveyError
 
 __all__ = ["add_command", "add_measure_arguments", "measure_options", "measure_loaded",
@@ -158,9 +158,12 @@ def run_measure(args):
         raise SurveyError("the folder of the record does not exist", out)
     if os.path.exists(out) and not args.overwrite:
         raise SurveyError("the record exists already; pass --overwrite to replace it", out)
+    bar = progress_bar(args)
+    bar.stage("measuring", 0.0, 1.0)
     with staged_chips(args, inputs) as chips:
-        _, m = measure_loaded(survey, args, chips)
+        _, m = measure_loaded(survey, args, chips, bar)
         write_atomic(out, m.csv_text())
+    bar.close()
     if not args.quiet:
         for r in m.lineage()["rejected"]:
             print(f"rejected: {r}")

@@ -85,7 +85,12 @@ def reduce_loaded(survey, grid_scale, method=None, progress=None, check_crs=True
     from ..input.crs import add_survey_crs_lineage
     from ..method.dispatch import reduce_survey
     if survey.options.get("images") is not None:
-        survey, _ = measure_loaded(survey, args, chips)
+        stage = getattr(progress, "stage", None)      # a ProgressBar: measuring, reducing
+        if stage:
+            stage("measuring", 0.0, 0.35)
+        survey, _ = measure_loaded(survey, args, chips, progress)
+        if stage:
+            stage("reducing", 0.35, 0.5)
     res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress,
                         alpha=alpha)
     if "measurement" in survey.options:
