@@ -30,6 +30,7 @@ imported by :mod:`.gpkg` when writing.
 import numpy as np
 
 from . import layers as L
+from ..method.frames import grid_azimuth
 
 __all__ = ["EPOCH_LAYER_NAMES", "EPOCH_GEOMETRY_TYPES", "GPKG_NAME", "epoch_layer_tables",
            "write_epochs_gpkg", "epoch_styles", "lineage_rows"]
@@ -93,8 +94,8 @@ def _series_columns(res, E, N, dE, dN, dh, x):
     cols["date"] = _dates(s["date"])
     cols["next_date"] = _dates([following.get(e, "") for e in s["epoch"]])
     cols["d_horizontal_mm"] = dh
-    with np.errstate(invalid="ignore"):
-        cols["azimuth_deg"] = np.where(dh > 0, np.degrees(np.arctan2(dE, dN)) % 360.0,
+    with np.errstate(invalid="ignore"):        # no shift: azimuth 0
+        cols["azimuth_deg"] = np.where(dh > 0, grid_azimuth(dE, dN),
                                        np.where(np.isfinite(dh), 0.0, np.nan))
     Et, Nt = L.vector_tips(E, N, dE, dN, x)
     cols["exaggeration"] = np.full(len(E), x)
