@@ -148,3 +148,15 @@ def test_bad_dem_one_line_exit_2_nothing_written(tmp_path, capsys, kind, command
     assert len(lines) == 1 and "Traceback" not in err
     assert os.path.basename(dem) in lines[0] and why in lines[0], lines[0]
     assert not out.exists() or os.listdir(out) == []           # no partial report
+
+
+def test_an_output_never_replaces_the_dem(tmp_path):
+    """A DEM in the output folder under an output's name is an input: refused, intact."""
+    out = tmp_path / "o"
+    out.mkdir()
+    dem = write_dem(out / "map.png", plane)            # a GeoTIFF, whatever its name
+    before = (out / "map.png").read_bytes()
+    assert main(["run", demo_survey_path(), "-o", str(out), "-q", "--format", "csv",
+                 "--dem", dem, "--overwrite"]) == 2
+    assert (out / "map.png").read_bytes() == before
+    assert sorted(os.listdir(out)) == ["map.png"]

@@ -133,7 +133,8 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     outdir : str
     request : OutputRequest
     inputs : sequence of str
-        Input files, which an output may never replace.
+        Input files, which an output may never replace (the DEM of ``request`` is
+        one too).
     progress : ProgressBar, optional
         Its ``writing`` stage fills the second half of the bar.
 
@@ -147,7 +148,8 @@ def write_outputs(results, survey, outdir, request, inputs, progress=None):
     bar = progress or ProgressBar(False)
     pics, sections, _ = picture_plan(results, request)
     names = output_names(formats, layers, pics) + list(request.extra)
-    prepare_outdir(outdir, names, request.overwrite, inputs)
+    prepare_outdir(outdir, names, request.overwrite,
+                   list(inputs) + ([request.dem] if request.dem else []))
     geo = [f for f in formats if f in ("gpkg", "geojson", "shp")]
     _check_libraries(results, survey, geo, pictures)
     terrain = None
