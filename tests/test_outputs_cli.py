@@ -504,3 +504,19 @@ def test_demo_alpha_reaches_its_many_series_part(tmp_path):
             p = min(float(r[f"p_v_{c}"]) for c in ("E", "N", "H"))
             assert (r["significant_v"] == "true") == (p < float(a)), (a, r["id"], p)
     assert any(0.05 < min(float(r[f"p_v_{c}"]) for c in "ENH") < 0.6 for r in rows)
+
+
+def test_demo_writes_both_halves_or_neither(tmp_path, capsys):
+    """An output of the four-series half that exists already stops the demo before
+    the single-pair half writes anything (and the other way round)."""
+    out = tmp_path / "o"
+    (out / "epochs").mkdir(parents=True)
+    (out / "epochs" / "series.csv").write_text("old")
+    rc, _, err = run_cli(["demo", "-o", out], capsys)
+    assert rc == 2 and "'series.csv' exists already" in err, err
+    assert sorted(p.name for p in out.rglob("*")) == ["epochs", "series.csv"]
+    (out / "epochs" / "series.csv").unlink()
+    (out / "results.csv").write_text("old")
+    rc, _, err = run_cli(["demo", "-o", out], capsys)
+    assert rc == 2 and "'results.csv' exists already" in err, err
+    assert sorted(p.name for p in out.rglob("*")) == ["epochs", "results.csv"]

@@ -9,7 +9,7 @@ import os
 
 from .options import add_common_arguments, exaggeration, output_request, significance_level
 
-__all__ = ["add_command", "run_epochs", "run_demo_epochs", "DEMO_SUBDIR"]
+__all__ = ["add_command", "run_epochs", "demo_epochs", "DEMO_SUBDIR"]
 
 #: folder of ``profileshift demo -o OUT`` receiving the four-series demo
 DEMO_SUBDIR = "epochs"
@@ -40,16 +40,24 @@ def add_command(sub):
 
 
 def run_epochs(args):
+    """``profileshift epochs``: read and reduce the series, write the outputs."""
+    path, es, res = _reduce(args)
+    _write(args, path, es, res)
+    return 0
+
+
+def _reduce(args):
+    """The options checked, the survey read and every pair reduced: (path, survey,
+    results)."""
     from ..data import demo_epochs_path
     from ..input.crs import survey_grid_scale
     from ..input.epoch_survey import read_epoch_survey
     from ..input.errors import SurveyError
     from ..method.epochs import reduce_epochs
-    from ..outputs.writing import write_epoch_outputs
     if args.demo == bool(args.survey):
         raise SurveyError("give either SURVEY.toml or --demo", None, None, None)
     alpha = significance_level(args)
-    scale = exaggeration(getattr(args, "scale", None))
+    exaggeration(getattr(args, "scale", None))
     if not getattr(args, "no_layers", False):
         from ..outputs.gpkg import need_libraries
         need_libraries()
@@ -58,12 +66,21 @@ def run_epochs(args):
     for p in es.pairs:
         survey_grid_scale(p.survey)            # checks the CRS once per pair layout
     res = reduce_epochs(es, method=args.method, grid_scale=survey_grid_scale, alpha=alpha)
-    written = write_epoch_outputs(res, args.output, inputs=[os.path.abspath(path)]
-                                  + list(es.table_paths.values()),
+    return path, es, res
+
+
+def _inputs(path, es):
+    return [os.path.abspath(path)] + list(es.table_paths.values())
+
+
+def _write(args, path, es, res):
+    """Write the outputs of the reduced series and say what was written."""
+    from ..outputs.writing import write_epoch_outputs
+    written = write_epoch_outputs(res, args.output, inputs=_inputs(path, es),
                                   overwrite=args.overwrite,
                                   pictures=not args.no_pictures,
                                   layers=not getattr(args, "no_layers", False),
-                                  scale=scale)
+                                  scale=exaggeration(getattr(args, "scale", None)))
     say = (lambda *m: None) if args.quiet else print
     for w in res.meta["warnings"]:
         say(f"warning: {w}")
@@ -74,22 +91,28 @@ def run_epochs(args):
         f"({es.epochs[0][1]} .. {es.epochs[-1][1]}), reference {es.reference}; pairs reduced: "
         + ", ".join(f"{v} {k}" for k, v in kinds.items()))
     if getattr(args, "verbose", False):
-        v = res.velocities
-        for i in range(len(v["id"])):
-            if v["role"][i] in ("benchmark", "control", "station", "target", "geodetic"):
-                say(f"  {v['id'][i]:<8} v_E {v['v_E_mm_yr'][i]:9.2f} v_N {v['v_N_mm_yr'][i]:9.2f}"
-                    f" v_H {v['v_H_mm_yr'][i]:9.2f} mm/yr  (+-{v['m_v_E_mm_yr'][i]:.2f}, "
-                    f"{v['m_v_N_mm_yr'][i]:.2f}, {v['m_v_H_mm_yr'][i]:.2f})"
-                    f"{'  significant' if v['significant_v'][i] else ''}")
+        _print_velocities(say, res.velocities)
     for w in written:
         say(f"wrote {w}")
-    return 0
 
 
-def run_demo_epochs(args):
-    """The four-series demo into ``args.output/epochs`` (the tail of ``profileshift demo``):
-    epochs.gpkg when the demo writes a GeoPackage, pictures unless --no-pictures, the
-    demo's --method and --alpha."""
+def _print_velocities(say, v):
+    """--verbose: the velocity of every point with its standard errors."""
+    for i in range(len(v["id"])):
+        if v["role"][i] in ("benchmark", "control", "station", "target", "geodetic"):
+            say(f"  {v['id'][i]:<8} v_E {v['v_E_mm_yr'][i]:9.2f} v_N {v['v_N_mm_yr'][i]:9.2f}"
+                f" v_H {v['v_H_mm_yr'][i]:9.2f} mm/yr  (+-{v['m_v_E_mm_yr'][i]:.2f}, "
+                f"{v['m_v_N_mm_yr'][i]:.2f}, {v['m_v_H_mm_yr'][i]:.2f})"
+                f"{'  significant' if v['significant_v'][i] else ''}")
+
+
+def demo_epochs(args):
+    """The four-series half of ``profileshift demo`` (into ``args.output/epochs``):
+    reduced, its outputs checked, and returned as the function that writes them, so
+    that the demo writes both halves or neither.  epochs.gpkg when the demo writes a
+    GeoPackage, pictures unless --no-pictures, the demo's --method and --alpha."""
+    from ..outputs.atomic import check_outputs
+    from ..outputs.writing import epoch_output_names
     formats = output_request(args).formats
     ns = argparse.Namespace(
         survey=None, demo=True, output=os.path.join(args.output, DEMO_SUBDIR),
@@ -97,4 +120,11 @@ def run_demo_epochs(args):
         no_pictures=getattr(args, "no_pictures", False), no_layers="gpkg" not in formats,
         scale=None, alpha=significance_level(args), quiet=getattr(args, "quiet", False),
         verbose=getattr(args, "verbose", False))
-    return run_epochs(ns)
+    path, es, res = _reduce(ns)
+    check_outputs(ns.output, epoch_output_names(res, not ns.no_pictures, not ns.no_layers),
+                  ns.overwrite, _inputs(path, es))
+
+    def write():
+        _write(ns, path, es, res)
+        return 0
+    return write

@@ -159,11 +159,13 @@ def _print_details(res):
 
 
 def run_demo(args):
-    """The example survey into OUTDIR, then the four-series demo into OUTDIR/epochs."""
+    """The example survey into OUTDIR, then the four-series demo into OUTDIR/epochs;
+    the second half is reduced and checked first, so that a failure writes neither."""
     from ..data import demo_survey_path
-    from .epochs import run_demo_epochs
+    from .epochs import demo_epochs
+    write_epochs = demo_epochs(args)
     rc = run_survey(args, demo_survey_path())
-    return rc if rc else run_demo_epochs(args)
+    return rc if rc else write_epochs()
 
 
 def check_survey(args):

@@ -11,7 +11,7 @@ import tempfile
 
 from ..input.errors import SurveyError
 
-__all__ = ["prepare_outdir", "write_atomic", "check_not_input", "AtomicBatch"]
+__all__ = ["prepare_outdir", "check_outputs", "write_atomic", "check_not_input", "AtomicBatch"]
 
 
 def check_not_input(path, inputs):
@@ -25,14 +25,20 @@ def check_not_input(path, inputs):
 
 def prepare_outdir(outdir, names, overwrite, inputs=()):
     """Create ``outdir`` and check that ``names`` may be written there."""
-    if os.path.exists(outdir) and not os.path.isdir(outdir):
-        raise SurveyError("the output path exists and is not a folder", outdir)
+    check_outputs(outdir, names, overwrite, inputs)
     try:
         os.makedirs(outdir, exist_ok=True)
     except OSError as e:
         raise SurveyError(f"cannot create the output folder ({e.strerror})", outdir) from None
     if not os.access(outdir, os.W_OK | os.X_OK):
         raise SurveyError("the output folder is not writable", outdir)
+
+
+def check_outputs(outdir, names, overwrite, inputs=()):
+    """Check, creating nothing, that ``names`` may be written into ``outdir``: not a
+    file, no input among them, none there already unless ``overwrite``."""
+    if os.path.exists(outdir) and not os.path.isdir(outdir):
+        raise SurveyError("the output path exists and is not a folder", outdir)
     for n in names:
         p = os.path.join(outdir, n)
         check_not_input(p, inputs)

@@ -24,7 +24,8 @@ from .layer_names import LAYER_NAMES
 from .progress import ProgressBar
 from ..input.errors import SurveyError
 
-__all__ = ["OutputRequest", "write_outputs", "write_epoch_outputs", "output_names",
+__all__ = ["OutputRequest", "write_outputs", "write_epoch_outputs", "epoch_output_names",
+           "output_names",
            "picture_plan", "pictures_note", "PROFILE_PICTURE_LIMIT",
            "FORMATS", "DEFAULT_FORMATS", "PICTURES", "TermAsInterrupt"]
 
@@ -226,6 +227,17 @@ def _write_format(batch, fmt, results, frames, layers, exaggeration, outdir):
     return written
 
 
+def epoch_output_names(res, pictures=True, layers=True):
+    """File names :func:`write_epoch_outputs` writes for ``res``: series.csv,
+    velocities.csv, pairs.csv, epochs.gpkg (``layers``), history_<profile>.png
+    (``pictures``)."""
+    from .epochs_layers import GPKG_NAME
+    from .epochs_plot import picture_name
+    pics = [picture_name(p["id"]) for p in res.meta["profiles"]] if pictures else []
+    return ["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else []) \
+        + pics
+
+
 def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, layers=True,
                         scale=None):
     """Write series.csv, velocities.csv, pairs.csv, epochs.gpkg and history_<profile>.png
@@ -233,11 +245,9 @@ def write_epoch_outputs(res, out, inputs=(), overwrite=False, pictures=True, lay
     paths."""
     from .atomic import AtomicBatch, prepare_outdir
     from .epochs_layers import GPKG_NAME, epoch_layer_tables, write_epochs_gpkg
-    from .epochs_plot import picture_name
     profiles = [p["id"] for p in res.meta["profiles"]]
-    pics = [picture_name(p) for p in profiles] if pictures else []
-    names = (["series.csv", "velocities.csv", "pairs.csv"] + ([GPKG_NAME] if layers else [])
-             + pics)
+    names = epoch_output_names(res, pictures, layers)
+    pics = [n for n in names if n.startswith("history_")]
     prepare_outdir(out, names, overwrite, inputs)
     tables = None
     if layers:
