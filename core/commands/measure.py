@@ -56,7 +56,9 @@ def add_command(sub):
                    help="measure the bundled example image survey instead")
     m.add_argument("-o", "--output", required=True, metavar="PARALLAXES.csv",
                    help="the record to write")
-    m.add_argument("--overwrite", action="store_true", help="replace an existing record")
+    m.add_argument("--overwrite", action="store_true",
+                   help="replace an existing record (and the chips in a --chips folder "
+                        "that is not empty)")
     m.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     add_measure_arguments(m)
     m.set_defaults(handler=run_measure)

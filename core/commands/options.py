@@ -61,7 +61,8 @@ def add_output_arguments(sp):
                         f"{', '.join(LAYER_NAMES[::-1])})")
     g.add_argument("--scale", metavar="X",
                    help="exaggeration of the shift vectors and ellipses (> 0; default: "
-                        "chosen so that the largest shift is drawn at ~7%% of the site)")
+                        "the largest shift drawn at ~7%% of the site, and on map.png no "
+                        "longer than ~30%% of the spacing of the profiles)")
     g.add_argument("--no-pictures", action="store_true", help="do not write map.png and the "
                                                               "profile_<id>.png pictures")
 
