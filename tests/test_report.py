@@ -313,3 +313,16 @@ def test_html_prints_one_profile_a_page(tmp_path):
         tops.append(text.lstrip().split("\n", 1)[0].strip())
     assert [t for t in tops if t.startswith("Profile ")] == ["Profile P0", "Profile P1",
                                                             "Profile P2"]
+
+
+def test_dem_with_no_pictures_is_one_line_and_writes_nothing(tmp_path, capsys):
+    """--dem draws under the pictures: with --no-pictures it is a conflict (exit 2), not
+    silently ignored; the DEM need not even exist for the options to be refused."""
+    out = tmp_path / "out"
+    for cmd in (["run", demo_survey_path()], ["demo"]):
+        rc = main(cmd + ["-o", str(out), "--no-pictures", "--dem", str(tmp_path / "dem.tif")])
+        err = capsys.readouterr().err
+        assert rc == 2, cmd
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert "--dem" in err and "--no-pictures" in err, err
+        assert not out.exists() or list(out.iterdir()) == []

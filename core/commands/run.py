@@ -49,7 +49,12 @@ def add_picture_arguments(sp):
 
 
 def picture_request(args):
-    """The :class:`OutputRequest` of the parsed options, with the picture options."""
+    """The :class:`OutputRequest` of the parsed options, with the picture options.
+    ``--dem`` draws under the pictures, so it cannot go with ``--no-pictures``."""
+    from ..input.errors import SurveyError
+    if getattr(args, "dem", None) and getattr(args, "no_pictures", False):
+        raise SurveyError("--dem draws the terrain under map.png and the section pictures: "
+                          "it cannot go with --no-pictures (drop one of the two)")
     request = output_request(args)
     request.all_profiles = bool(getattr(args, "all_profiles", False))
     request.dem = getattr(args, "dem", None)
