@@ -1,31 +1,43 @@
 """The monitoring report (profileshift:report): survey.toml in, report.html and
-report.pdf out, as ``profileshift report`` writes them."""
+report.pdf out, as ``profileshift report`` writes them.
+
+Format ``profileshift/1`` (two series, the plates' images measured first when
+the survey names them, with the worst image chips) and ``profileshift/2``
+(many series: the history pictures and the velocities).  What the report shows
+(the pair of a many series, the inputs, the options) is decided by
+``core.outputs.report``, as for the CLI; only the grid factors come from QGIS.
+"""
 
 import os
 import shutil
 import tempfile
 
 from qgis.core import (
-    QgsCoordinateReferenceSystem,
     QgsProcessingException,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
     QgsProcessingParameterRasterLayer,
 )
 
 from ..core import __version__
 from ..core.input import survey as core_survey
+from ..core.input.epoch_survey import read_epoch_survey
 from ..core.input.errors import SurveyError
 from ..core.method.dispatch import reduce_survey
 from ..core.outputs.atomic import check_not_input, write_atomic
 from ..core.outputs.dem import open_dem
+from ..core.outputs.report import (is_many_series, report_inputs, report_options,
+                                   reported_pair)
 from ..core.outputs.report_content import build_report, lineage
 from ..core.outputs.report_html import write_html
 from .tools.algorithm import ProfileShiftAlgorithm
-from .tools.crs import check_projected_metres, survey_grid_scale
+from .tools.crs import check_projected_metres, crs_from_definition, survey_grid_scale
 from .tools.feedback import Canceled, progress_callback
 from .tools.report_pdf import write_pdf_qt
+from .tools import temporal
+from .tools.temporal import ALPHA, reduce_series
 
 METHOD_CHOICES = ("as in the survey file", "rigorous", "paper", "adjusted")
 
@@ -33,6 +45,7 @@ METHOD_CHOICES = ("as in the survey file", "rigorous", "paper", "adjusted")
 class ReportAlgorithm(ProfileShiftAlgorithm):
     SURVEY = "SURVEY"
     METHOD = "METHOD"
+    ALPHA = ALPHA
     DEM = "DEM"
     HTML = "OUTPUT_HTML"
     PDF = "OUTPUT_PDF"
@@ -45,13 +58,19 @@ class ReportAlgorithm(ProfileShiftAlgorithm):
 
     def shortHelpString(self):  # noqa: N802 (QGIS's name)
         return self.tr("""
-<p>Reduces a survey in the format profileshift/1 (as <i>Run a survey file</i>) and writes
-the monitoring report: a title block (site, epochs, method, CRS, software), a summary
-(benchmarks moving significantly, the largest shift, the variance factor of the adjusted
-method), the site map, per profile its section picture and the table of its benchmarks
-with the moving ones marked, the diagnostics (plates, pointings rejected by the pass
-tolerance, controls and residuals, the adjustment's tests) and the lineage (input files
-with their SHA-256).</p>
+<p>Reduces a survey file, of the format profileshift/1 (two series, as <i>Run a survey
+file</i>) or profileshift/2 (many series, as <i>Run a many-series survey file</i>), and
+writes the monitoring report of <code>profileshift report</code>: a title block (site,
+epochs, method, CRS, software), a summary (benchmarks moving significantly, the largest
+shift, the variance factor of the adjusted method), the site map, per profile its section
+picture and the table of its benchmarks with the moving ones marked, the diagnostics
+(plates, pointings rejected by the pass tolerance, controls and residuals, the adjustment's
+tests) and the lineage (input files with their SHA-256).</p>
+<p><b>Many series:</b> the map, the sections and the tables show the reference epoch
+against the last one; the history picture of every profile and the velocities table
+follow. <b>Plates as images</b> (a survey naming images.csv): the images are measured
+with the defaults of <i>Pseudo-parallaxes from images</i>, and the report shows the chips
+of the worst pointings (lowest correlation, largest matching standard error).</p>
 <p><b>report.html</b> is one self-contained page (figures embedded, no network
 reference), printable. <b>report.pdf</b> is the same report laid out by Qt here (the
 command-line <code>profileshift report</code> lays it out with reportlab, which QGIS does
@@ -60,16 +79,17 @@ not carry); leave it empty to skip it.</p>
 the terrain line along each common line. A DEM without a CRS, one that does not cover
 the benchmarks, or one whose CRS cannot be transformed to the survey's stops with one
 line and writes nothing.</p>
-<p>Many series (profileshift/2) are reported by <code>profileshift report</code> on the
-command line; this algorithm reads profileshift/1 surveys.</p>
 """)
 
     def initAlgorithm(self, config=None):  # noqa: N802 (QGIS's name)
         self.addParameter(QgsProcessingParameterFile(
-            self.SURVEY, self.tr("Survey file (survey.toml)"), QgsProcessingParameterFile.File,
-            "toml"))
+            self.SURVEY, self.tr("Survey file (survey.toml, profileshift/1 or /2)"),
+            QgsProcessingParameterFile.File, "toml"))
         self.addParameter(QgsProcessingParameterEnum(
             self.METHOD, self.tr("Method"), list(METHOD_CHOICES), False, 0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.ALPHA, self.tr("Significance level alpha of the tests"),
+            QgsProcessingParameterNumber.Double, 0.05, False, 0.0, 1.0))
         self.addParameter(QgsProcessingParameterRasterLayer(
             self.DEM, self.tr("Terrain model (DEM)"), optional=True))
         self.addParameter(QgsProcessingParameterFileDestination(
@@ -88,22 +108,29 @@ command line; this algorithm reads profileshift/1 surveys.</p>
 
     def _run(self, parameters, context, feedback):
         path = self.parameterAsFile(parameters, self.SURVEY, context)
-        survey, results = self._reduce(path, parameters, context, feedback)
+        feedback.setProgress(0)
+        if is_many_series(path):
+            results, survey, epochs, inputs = self._reduce_series(path, parameters, context,
+                                                                  feedback)
+            chips = None
+        else:
+            results, survey, chips, inputs = self._reduce(path, parameters, context, feedback)
+            epochs = None
         dem_layer = self.parameterAsRasterLayer(parameters, self.DEM, context)
         dem = dem_layer.source() if dem_layer is not None else None
         terrain = open_dem(dem, results, backend="gdal") if dem else None
         html = self.parameterAsFileOutput(parameters, self.HTML, context)
         pdf = self.parameterAsFileOutput(parameters, self.PDF, context)
-        inputs = [path] + list(survey.options.get("table_paths", {}).values())
+        inputs = inputs + ([dem] if dem else [])
         for out in (html, pdf):
             if out:
-                check_not_input(out, inputs + ([dem] if dem else []))
-        info = lineage(inputs + ([dem] if dem else []), self._options(results, dem),
-                       self._command(parameters), f"profileshift {__version__} (QGIS plugin)")
+                check_not_input(out, inputs)
+        info = lineage(inputs, report_options(results, survey, dem), self._command(parameters),
+                       f"profileshift {__version__} (QGIS plugin)")
         work = tempfile.mkdtemp(prefix="profileshift-report-")
         try:
-            report = build_report(results, survey, work, info, terrain=terrain,
-                                  progress=progress_callback(feedback, 50, 85))
+            report = build_report(results, survey, work, info, epochs=epochs, terrain=terrain,
+                                  progress=progress_callback(feedback, 60, 85), chips=chips)
             write_atomic(html, lambda p: write_html(report, p))
             if pdf:
                 feedback.setProgress(90)
@@ -113,22 +140,44 @@ command line; this algorithm reads profileshift/1 surveys.</p>
         feedback.setProgress(100)
         return {self.HTML: html, self.PDF: pdf or None}
 
-    def _reduce(self, path, parameters, context, feedback):
-        feedback.setProgress(0)
-        survey = core_survey.read_survey(path)
-        crs = QgsCoordinateReferenceSystem(survey.crs)
-        check_projected_metres(crs)
+    def _method(self, parameters, context):
         choice = self.parameterAsEnum(parameters, self.METHOD, context)
-        k, add_lineage = survey_grid_scale(survey, crs, context)
-        results = reduce_survey(survey, method=None if choice == 0 else METHOD_CHOICES[choice],
-                                grid_scale=k, progress=progress_callback(feedback, 5, 50))
-        add_lineage(results)
-        return survey, results
+        return None if choice == 0 else METHOD_CHOICES[choice]
 
-    def _options(self, results, dem):
-        return dict(method=results.meta.get("method"), dem=dem or "none",
-                    **{f"survey {k}": v for k, v in results.meta.items()
-                       if k in ("pass_tolerance_mm", "focal_length_mm")})
+    def _reduce(self, path, parameters, context, feedback):
+        """Two series: (results, survey, chips, inputs); plates as images measured first."""
+        survey = core_survey.read_survey(path)
+        crs = crs_from_definition(survey.crs)
+        check_projected_metres(crs, label=survey.crs)
+        alpha = temporal._alpha(self, parameters, context)     # noqa: SLF001 (one check)
+        chips = watch = None
+        if survey.options.get("images") is not None:     # plates as images: measure
+            from ..core.measurement.measure import measure_survey
+            from ..core.measurement.worst_chips import ChipWatch
+            watch = ChipWatch()
+            survey, _ = measure_survey(survey, chips=watch,
+                                       progress=progress_callback(feedback, 0, 20))
+        k, add_lineage = survey_grid_scale(survey, crs, context)
+        results = reduce_survey(survey, method=self._method(parameters, context), grid_scale=k,
+                                progress=progress_callback(feedback, 20, 60), alpha=alpha)
+        if watch is not None:
+            from ..core.measurement.measure import add_quality_columns
+            from ..core.measurement.worst_chips import worst_chips
+            add_quality_columns(results, survey.options["measurement"])
+            chips = worst_chips(survey, watch)
+        add_lineage(results)
+        return results, survey, chips, report_inputs(path, survey.options.get("table_paths", {}))
+
+    def _reduce_series(self, path, parameters, context, feedback):
+        """Many series: (the reported pair's results and survey, the series, inputs)."""
+        es = read_epoch_survey(path)
+        crs = crs_from_definition(es.crs)
+        check_projected_metres(crs, label=es.crs)
+        res = reduce_series(self, parameters, context, feedback, es, crs,
+                            self._method(parameters, context))
+        pair, results = reported_pair(res)
+        survey_grid_scale(pair.survey, crs, context)[1](results)
+        return results, pair.survey, res, report_inputs(path, es.table_paths)
 
     def _command(self, parameters):
         shown = {k: (v.source() if hasattr(v, "source") else v) for k, v in parameters.items()}

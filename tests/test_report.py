@@ -315,6 +315,37 @@ def test_html_prints_one_profile_a_page(tmp_path):
                                                             "Profile P2"]
 
 
+def test_many_series_tables_are_the_reference_to_last_pair(tmp_path):
+    """The map, sections and tables of a many-series report show the direct pair from
+    the reference epoch S1 to the last one S4: its benchmark tables equal the rows of
+    that pair in pairs.csv of ``profileshift epochs`` (not the last pair reduced, the
+    previous pair S3 -> S4)."""
+    assert main(["report", demo_epochs_path(), "-o", str(tmp_path / "rep"), "-q",
+                 "--format", "html"]) == 0
+    assert main(["epochs", demo_epochs_path(), "-o", str(tmp_path / "ep"), "-q",
+                 "--no-pictures"]) == 0
+    pairs = list(csv.DictReader(open(tmp_path / "ep" / "pairs.csv")))
+    direct = {r["id"]: r for r in pairs if (r["reference_epoch"], r["current_epoch"],
+                                             r["kind"]) == ("S1", "S4", "direct")}
+    previous = {r["id"]: r for r in pairs if (r["reference_epoch"], r["current_epoch"]) ==
+                ("S3", "S4")}
+    seen = set()
+    for t in _tables(tmp_path / "rep" / "report.html", "benchmarks"):
+        head = t["rows"][0]
+        for cells in t["rows"][1:]:
+            r = dict(zip(head, cells))
+            seen.add(r["id"])
+            for h, col in CSV_OF.items():
+                d = _decimals(r[h])
+                assert abs(float(r[h]) - float(direct[r["id"]][col])) <= \
+                    0.5 * 10 ** -d + 0.5e-4 + 1e-9, (r["id"], h)
+    assert seen == set(direct)
+    assert any(abs(float(direct[b]["dH_mm"]) - float(previous[b]["dH_mm"])) > 1.0
+               for b in direct)          # the two pairs differ: the test can tell them apart
+    kv = dict(_tables(tmp_path / "rep" / "report.html", "kv")[0]["rows"])
+    assert kv["map, sections, tables"].startswith("S1 \u2192 S4 (1977-10-05 \u2192 1979-04-18)")
+
+
 def test_dem_with_no_pictures_is_one_line_and_writes_nothing(tmp_path, capsys):
     """--dem draws under the pictures: with --no-pictures it is a conflict (exit 2), not
     silently ignored; the DEM need not even exist for the options to be refused."""

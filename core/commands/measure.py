@@ -77,17 +77,18 @@ def measure_options(args):
     return o
 
 
-def measure_loaded(survey, args, inputs=(), progress=None):
+def measure_loaded(survey, args, inputs=(), progress=None, watch=None):
     """Measure a survey read from a file naming images: (measured survey, Measurement).
 
     Writes the chips when ``args.chips`` is set (those measured before an error
-    too, so that the failing one can be looked at).
+    too, so that the failing one can be looked at).  ``watch``: a chips callback
+    called for every point too (the report's, :class:`..measurement.worst_chips.ChipWatch`).
     """
     from ..measurement.measure import measure_survey
     opts = measure_options(args)
     chips_dir = getattr(args, "chips", None)
     if not chips_dir:
-        return measure_survey(survey, opts, progress=progress)
+        return measure_survey(survey, opts, chips=watch, progress=progress)
     from ..measurement.chips import chip_name, chip_png
     from ..outputs.atomic import AtomicBatch, prepare_outdir
     prepare_outdir(chips_dir, [], True, inputs)
@@ -98,6 +99,8 @@ def measure_loaded(survey, args, inputs=(), progress=None):
         def chip(aid, plate, point, imgs, where, status):
             batch.write(chip_name(aid, plate, point),
                         chip_png(aid, plate, point, imgs, where, status))
+            if watch is not None:
+                watch(aid, plate, point, imgs, where, status)
         try:
             return measure_survey(survey, opts, chips=chip, progress=progress)
         except SurveyError:

@@ -2,11 +2,13 @@
 
 Registered by :mod:`.main` through :func:`add_command`.  Bad input (the
 survey, the DEM) prints one line and exits 2; no partial report is written.
+What the report shows (the pair of a many series, the inputs, the options) is
+decided in :mod:`..outputs.report`, shared with the QGIS algorithm.
 """
 
-import os
 import shlex
 
+from .measure import add_measure_arguments
 from .options import add_common_arguments, progress_bar, significance_level
 
 __all__ = ["add_command", "run_report"]
@@ -20,7 +22,8 @@ def add_command(sub):
                     "network reference, figures embedded, printable) and OUTDIR/report.pdf: "
                     "title block, summary, site map, per profile its section and a table "
                     "of its benchmarks, the history and velocities of many series, the "
-                    "diagnostics and the lineage (inputs with their SHA-256).")
+                    "worst image chips of a survey measured from images, the diagnostics "
+                    "and the lineage (inputs with their SHA-256).")
     r.add_argument("survey", metavar="SURVEY.toml")
     add_common_arguments(r)
     r.add_argument("--dem", metavar="DEM.tif",
@@ -28,6 +31,7 @@ def add_command(sub):
                         "site map and the terrain line in each profile section")
     r.add_argument("--format", action="append", metavar="FMT",
                    help="html, pdf or both (repeatable or comma separated; default both)")
+    add_measure_arguments(r)
     r.set_defaults(handler=run_report)
 
 
@@ -38,54 +42,53 @@ def _formats(args):
     return list(dict.fromkeys(out)) or ["html", "pdf"]
 
 
-def _is_many_series(path):
-    from ..input.survey_file import load_toml
-    data, _ = load_toml(path)
-    return str(data.get("format", "")).strip() == "profileshift/2"
-
-
 def _reduce_series(path, method, alpha=0.05):
-    """Many series: (the reference-to-last pair's results and survey, series, inputs)."""
+    """Many series: (the reported pair's results and survey, the series, the inputs)."""
     from ..input.crs import add_survey_crs_lineage, survey_grid_scale
     from ..input.epoch_survey import read_epoch_survey
     from ..method.epochs import reduce_epochs
+    from ..outputs.report import report_inputs, reported_pair
     es = read_epoch_survey(path)
     for p in es.pairs:
         survey_grid_scale(p.survey)
     res = reduce_epochs(es, method=method, grid_scale=survey_grid_scale, alpha=alpha)
-    last = res.meta["epochs"][-1]["id"]
-    pick = [(p, r) for p, r in res.pairs if p.kind == "direct" and p.current == last] \
-        or res.pairs[-1:]
-    pair, results = pick[0]
+    pair, results = reported_pair(res)
     add_survey_crs_lineage(pair.survey, results)
-    return results, pair.survey, res, [os.path.abspath(path)] + list(es.table_paths.values())
+    return results, pair.survey, res, report_inputs(path, es.table_paths)
+
+
+def _reduce_one(args, alpha, bar):
+    """Two series: (results, survey, chips, inputs); a survey naming images is
+    measured first and its worst chips drawn."""
+    from ..measurement.worst_chips import ChipWatch, worst_chips
+    from ..outputs.report import report_inputs
+    from .run import load_and_reduce
+    watch = ChipWatch()
+    survey, results = load_and_reduce(args.survey, args.method, bar, args=args, alpha=alpha,
+                                      watch=watch)
+    chips = worst_chips(survey, watch) if "measurement" in survey.options else None
+    return results, survey, chips, report_inputs(args.survey,
+                                                 survey.options.get("table_paths", {}))
 
 
 def run_report(args):
     """Reduce the survey and write the report."""
-    from ..outputs.report import ReportRequest, write_report
-    from .run import load_and_reduce
+    from ..outputs.report import ReportRequest, is_many_series, report_options, write_report
     request = ReportRequest(formats=_formats(args), dem=args.dem, overwrite=args.overwrite)
     alpha = significance_level(args)
     bar = progress_bar(args)
-    if _is_many_series(args.survey):
+    epochs = chips = None
+    if is_many_series(args.survey):
         results, survey, epochs, inputs = _reduce_series(args.survey, args.method, alpha)
     else:
-        survey, results = load_and_reduce(args.survey, args.method, bar, args=args,
-                                          alpha=alpha)
-        epochs = None
-        inputs = [os.path.abspath(args.survey)] + list(
-            survey.options.get("table_paths", {}).values())
+        results, survey, chips, inputs = _reduce_one(args, alpha, bar)
     argv = getattr(args, "argv", None)
     command = "profileshift " + shlex.join(argv) if argv is not None else "profileshift report"
-    options = dict(method=results.meta.get("method"), alpha=alpha,
-                   formats=",".join(request.formats),
-                   dem=args.dem or "none",
-                   **{f"survey {k}": v for k, v in (survey.options or {}).items()
-                      if k != "table_paths"})
+    options = report_options(results, survey, args.dem, formats=",".join(request.formats))
     from .. import __version__
     written = write_report(results, survey, args.output, request, inputs, command, options,
-                           epochs=epochs, progress=bar, software=f"profileshift {__version__}")
+                           epochs=epochs, progress=bar, software=f"profileshift {__version__}",
+                           chips=chips)
     if not args.quiet:
         for w in results.meta.get("warnings", []):
             print(f"warning: {w}")

@@ -66,10 +66,12 @@ def _say(args, *msg):
         print(*msg)
 
 
-def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05):
+def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05,
+                    watch=None):
     """Read, check and reduce a survey file: (survey, results).  A survey naming
-    images is measured first (the options in ``args``, see commands/measure.py);
-    ``alpha`` is the level of the significance tests."""
+    images is measured first (the options in ``args``, see commands/measure.py;
+    ``watch`` a chips callback called for every point); ``alpha`` is the level of
+    the significance tests."""
     from ..input.crs import add_survey_crs_lineage, survey_grid_scale
     from ..input.survey import read_survey
     from ..method.dispatch import reduce_survey
@@ -77,7 +79,7 @@ def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None,
     grid_scale = survey_grid_scale(survey) if check_crs else 1.0
     if survey.options.get("images") is not None:
         survey, _ = measure_loaded(survey, args, [os.path.abspath(path)] + list(
-            survey.options.get("table_paths", {}).values()))
+            survey.options.get("table_paths", {}).values()), watch=watch)
     res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress,
                         alpha=alpha)
     if "measurement" in survey.options:

@@ -12,7 +12,8 @@
   and the correlation of the two epochs (scipy.ndimage, imported lazily);
 * :mod:`.measure`: the pass logic over every alignment, plate and point, the
   measured record, its quality columns;
-* :mod:`.chips`: small PNGs of both epochs side by side for checking.
+* :mod:`.chips`: small PNGs of both epochs side by side for checking;
+* :mod:`.worst_chips`: the chips of the worst pointings, for the report.
 
 Sits between method and outputs.  May import: method, input, statistics.
 """

@@ -378,6 +378,7 @@ def _measured_survey(survey, images, m):
     s.table_names = dict(survey.table_names, parallaxes=name)
     s.options["table_paths"] = dict(survey.options.get("table_paths", {}))
     s.options["measurement"] = m
+    s.options["image_set"] = images      # the images measured (for the report's chips)
     return s
 
 

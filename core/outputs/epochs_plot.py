@@ -9,8 +9,8 @@ import numpy as np
 
 __all__ = ["history_figure", "picture_name"]
 
-PANELS = (("d_along_common", "along the common line (mm)"),
-          ("d_across_common", "across the common line, right + (mm)"),
+PANELS = (("d_along_common", "along the common line\n(mm)"),
+          ("d_across_common", "across the common line\nright + (mm)"),
           ("dH", "vertical (mm)"))
 
 

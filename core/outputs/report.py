@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from .progress import ProgressBar
 from ..input.errors import SurveyError
 
-__all__ = ["ReportRequest", "write_report", "report_names", "REPORT_FORMATS"]
+__all__ = ["ReportRequest", "write_report", "report_names", "REPORT_FORMATS",
+           "is_many_series", "reported_pair", "report_inputs", "report_options"]
 
 REPORT_FORMATS = ("html", "pdf")
 
@@ -31,6 +32,54 @@ class ReportRequest:
 
 def report_names(formats):
     return [f"report.{f}" for f in formats]
+
+
+def is_many_series(path):
+    """True when the survey file at ``path`` is of the format ``profileshift/2``."""
+    from ..input.survey_file import load_toml
+    data, _ = load_toml(path)
+    return str(data.get("format", "")).strip() == "profileshift/2"
+
+
+def reported_pair(epochs):
+    """The pair a many-series report shows in its map, sections and tables: the
+    reference epoch against the last one (the last pair reduced when there is no such
+    direct pair).
+
+    Parameters
+    ----------
+    epochs : EpochResults
+
+    Returns
+    -------
+    (Pair, Results)
+    """
+    last = epochs.meta["epochs"][-1]["id"]
+    pick = [(p, r) for p, r in epochs.pairs if p.kind == "direct" and p.current == last]
+    return (pick or epochs.pairs[-1:])[0]
+
+
+def report_inputs(path, table_paths):
+    """The input files of a report, for its lineage (with their SHA-256) and so that
+    no output replaces one: the survey file and its tables (``table_paths``: a
+    survey's ``options["table_paths"]``, which name the images of a survey
+    measured from images, or an epoch survey's ``table_paths``)."""
+    return list(dict.fromkeys([os.path.abspath(path)] + list(table_paths.values())))
+
+
+def report_options(results, survey, dem=None, **extra):
+    """The options the lineage lists: the method, the level of the tests, the DEM,
+    ``extra`` (e.g. the formats) and the survey's own scalar options (the
+    measurement's options for a survey measured from images)."""
+    sig = results.meta.get("significance") or {}
+    out = dict(method=results.meta.get("method"), alpha=sig.get("alpha", 0.05),
+               **extra, dem=dem or "none")
+    for k, v in ((survey.options or {}) if survey is not None else {}).items():
+        if isinstance(v, (str, int, float, bool)):
+            out[f"survey {k}"] = v
+    m = (results.meta.get("measurement") or {}).get("options") or {}
+    out.update({f"measurement {k}": v for k, v in m.items()})
+    return out
 
 
 def _check(results, survey, request):
@@ -50,7 +99,7 @@ def _check(results, survey, request):
 
 
 def write_report(results, survey, outdir, request, inputs, command_line, options=None,
-                 epochs=None, progress=None, software="profileshift"):
+                 epochs=None, progress=None, software="profileshift", chips=None):
     """Write the report of ``results`` into ``outdir``; return the paths written.
 
     Parameters
@@ -70,6 +119,9 @@ def write_report(results, survey, outdir, request, inputs, command_line, options
     progress : ProgressBar, optional
     software : str
         Name and version, for the title block.
+    chips : list, optional
+        A survey measured from images: its worst chips (see
+        :func:`.report_content.build_report`).
     """
     from .atomic import AtomicBatch, prepare_outdir
     from .report_content import build_report, lineage
@@ -89,7 +141,7 @@ def write_report(results, survey, outdir, request, inputs, command_line, options
         with TermAsInterrupt():
             bar.stage("drawing", 0.5, 0.85)
             rep = build_report(results, survey, work, info, epochs=epochs, terrain=terrain,
-                               progress=bar)
+                               progress=bar, chips=chips)
             with AtomicBatch(outdir) as batch:
                 _write_formats(batch, rep, request.formats, bar)
     finally:

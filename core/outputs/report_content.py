@@ -46,7 +46,8 @@ class Report:
     """The report: ``title``, ``subtitle`` and ``blocks``, each a tuple
     ``("h", level, text, anchor)``, ``("p", text)``, ``("kv", [(key, value)])``,
     ``("table", Table)``, ``("figure", png_path, caption, width)`` (width: fraction of
-    the page), ``("code", text)`` or ``("break",)`` (a new page in print)."""
+    the page), ``("gallery", [(png_path, caption)], per_row)`` (small pictures side by
+    side), ``("code", text)`` or ``("break",)`` (a new page in print)."""
     title: str
     subtitle: str
     blocks: list = field(default_factory=list)
@@ -79,7 +80,7 @@ BENCHMARK_COLUMNS = [
 
 
 def build_report(results, survey, workdir, lineage_info, epochs=None, terrain=None,
-                 progress=None, map_dpi=110, section_dpi=90):
+                 progress=None, map_dpi=110, section_dpi=90, chips=None):
     """The :class:`Report` of ``results`` (the pair reported; for many series the
     reference-to-last pair of ``epochs``, an :class:`..method.epochs.EpochResults`).
 
@@ -96,6 +97,11 @@ def build_report(results, survey, workdir, lineage_info, epochs=None, terrain=No
     terrain : .terrain.Terrain, optional
     progress : callable, optional
         Called with the fraction of the figures drawn.
+    chips : list, optional
+        A survey measured from images: its worst image chips
+        (``..measurement.worst_chips.Chip``: ``alignment``, ``plate``, ``point``,
+        ``why``, ``correlation``, ``m_px_mm``, ``m_pz_mm``, ``detail``, ``png``
+        bytes), shown in a section of their own.
     """
     meta = results.meta
     rep = Report(meta.get("survey", "") or "profileshift report", _subtitle(meta, epochs))
@@ -106,7 +112,9 @@ def build_report(results, survey, workdir, lineage_info, epochs=None, terrain=No
     _profiles(rep, results, workdir, terrain, section_dpi, tick)
     if epochs is not None:
         _many_series(rep, epochs, workdir)
-    _diagnostics(rep, results, survey)
+    _diagnostics(rep, results, survey, epochs)
+    if results.meta.get("measurement"):
+        _measurement(rep, results.meta["measurement"], chips or [], workdir)
     _lineage(rep, lineage_info)
     tick(1.0)
     return rep
@@ -125,13 +133,20 @@ def _title_block(rep, results, epochs, terrain, software):
     meta = results.meta
     cs = meta.get("crs_site") or {}
     rows = [("site", meta.get("survey", "")),
-            ("epochs", _epochs_text(meta, epochs)),
-            ("method", f"{meta.get('method')} ({METHOD_TEXT.get(meta.get('method'), '')})"),
-            ("CRS", f"{meta.get('crs', '')}" + (f" ({cs['crs_name']})" if cs.get("crs_name")
-                                                else "")),
-            ("software", software)]
+            ("epochs", _epochs_text(meta, epochs))]
+    if epochs is not None:
+        rows.append(("map, sections, tables", _pair_text(meta, epochs)
+                     + "; the history and the velocities: every series"))
+    rows += [("method", f"{meta.get('method')} ({METHOD_TEXT.get(meta.get('method'), '')})"),
+             ("CRS", f"{meta.get('crs', '')}" + (f" ({cs['crs_name']})" if cs.get("crs_name")
+                                                 else "")),
+             ("software", software)]
     if terrain is not None:
         rows.append(("terrain", f"{os.path.basename(terrain.path)} ({terrain.crs_name})"))
+    m = meta.get("measurement")
+    if m:
+        rows.append(("record", f"measured from {len(m.get('images', []))} images (digital "
+                               "stereocomparator; see Image measurement)"))
     rep.add("kv", rows)
 
 
@@ -145,9 +160,15 @@ def _epochs_text(meta, epochs):
         e = meta.get("epochs", ["?", "?"])
         return f"reference {e[0]}, current {e[1]}"
     ep = epochs.meta["epochs"]
-    return (", ".join(f"{e['id']} {e['date']}" for e in ep)
-            + f"; reference {epochs.meta['reference']}; tables and sections: "
-              f"{meta['epochs'][0]} \u2192 {meta['epochs'][1]}")
+    return (f"{len(ep)} series: " + ", ".join(f"{e['id']} {e['date']}" for e in ep)
+            + f"; reference {epochs.meta['reference']}")
+
+
+def _pair_text(meta, epochs):
+    """The pair a many-series report shows: 'S1 → S4 (1977-10-05 → 1979-04-18)'."""
+    ids = {e["date"]: e["id"] for e in epochs.meta["epochs"]}
+    a, b = meta["epochs"][0], meta["epochs"][1]
+    return f"{ids.get(a, a)} \u2192 {ids.get(b, b)} ({a} \u2192 {b})"
 
 
 def _summary(rep, results):
@@ -239,9 +260,17 @@ def _benchmark_cells(c, pr):
             out.append([str(v) for v in c[name]])
         else:
             v = getattr(pr, name) if name.startswith("sigma") else c.get(name)
-            out.append([fmt(x, dec) for x in v] if v is not None
+            out.append([fmt(x, _decimals(name, x, dec)) for x in v] if v is not None
                        else ["\u2014"] * len(c["id"]))
     return out
+
+
+def _decimals(name, x, dec):
+    """The test value T in whole numbers from 1000 (its decimals say nothing there)."""
+    try:
+        return 0 if name == "T_3d" and abs(float(x)) >= 1000 else dec
+    except (TypeError, ValueError):
+        return dec
 
 
 def _many_series(rep, epochs, workdir):
@@ -272,9 +301,12 @@ def _many_series(rep, epochs, workdir):
                                 f"{epochs.meta.get('alpha', 0.05):g}; marked rows"))
 
 
-def _diagnostics(rep, results, survey):
+def _diagnostics(rep, results, survey, epochs=None):
     rep.add("break",)
     rep.add("h", 2, "Diagnostics", "diagnostics")
+    if epochs is not None:
+        rep.add("p", f"Of the pair {_pair_text(results.meta, epochs)}, the one the map, the "
+                     "sections and the tables show.")
     _alignment_table(rep, results)
     _rejected_table(rep, results, survey)
     _controls_table(rep, results, survey)
@@ -412,6 +444,48 @@ def _adjustment_table(rep, results):
             header=["alignment", "variance factor", "redundancy", "global test p", "global test",
                     "|w| critical", "snooping rejects"],
             rows=rows, numeric=[False, True, True, True, False, True, False], kind="adjustment"))
+
+
+def _measurement(rep, m, chips, workdir):
+    """The record measured from images: its facts and the worst chips."""
+    rep.add("h", 2, "Image measurement", "measurement")
+    rej = m.get("rejected") or []
+    tol = m.get("pass_tolerance_mm")
+    opts = m.get("options") or {}
+    rep.add("p", f"The stereocomparator record was measured from {len(m.get('images', []))} "
+                 "images (the digital stereocomparator, docs/measure.md); the pass tolerance "
+                 f"of the reduction is {fmt(1000 * tol, 1) if tol else chr(0x2014)} \u00b5m. "
+                 f"{len(rej) or 'No'} pointing{'s' * (len(rej) != 1)} "
+                 f"{'was' if len(rej) == 1 else 'were'} rejected by the measurement.")
+    if not chips:
+        return
+    rep.add("p", f"The {len(chips)} worst pointings: "
+                 + ("the rejected ones, " if any(c.why == "rejected" for c in chips) else "")
+                 + "the lowest correlations of the two epochs' signals (a match is refused "
+                   f"below {opts.get('min_correlation', 0.7):g}) and the largest matching "
+                   "standard errors. Each chip shows the reference image (left) and the "
+                   "current one (right) around the point, the measured centre marked (green: "
+                   "measured, red: failed).")
+    items = []
+    for k, c in enumerate(chips):
+        path = os.path.join(workdir, f"chip_{k:03d}.png")
+        with open(path, "wb") as fh:
+            fh.write(c.png)
+        items.append((path, f"{c.point}, {c.alignment} plate {c.plate}: " + (
+            c.why if c.why == "rejected" else f"r = {fmt(c.correlation, 3)}, "
+            f"\u03c3 {fmt(1000 * max(c.m_px_mm, c.m_pz_mm), 2)} \u00b5m ({c.why})")))
+    rep.add("gallery", items, 3)
+    rep.add("table", Table(
+        caption="The worst pointings of the image measurement",
+        header=["point", "alignment", "plate", "chosen for", "correlation",
+                "\u03c3 px (\u00b5m)", "\u03c3 pz (\u00b5m)", "rejection"],
+        rows=[[c.point, c.alignment, str(c.plate), c.why, fmt(c.correlation, 4),
+               fmt(1000 * c.m_px_mm, 2), fmt(1000 * c.m_pz_mm, 2), c.detail or "\u2014"]
+              for c in chips],
+        marked=[c.why == "rejected" for c in chips],
+        numeric=[False, False, True, False, True, True, True, False], kind="chips",
+        note="correlation: of the two epochs' signals; \u03c3: the larger pass standard "
+             "error of the pseudo-parallax (forward or backward pass)"))
 
 
 def lineage(inputs, options, command_line, software="profileshift"):

@@ -25,11 +25,14 @@ th{background:#eef2f7;font-weight:bold}
 td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 tr.moving td{background:#fde2dc;font-weight:bold}
 tr.moving td:first-child::before{content:"\\25B2 ";color:#c0392b}
-table.kv th{text-align:left;background:#f5f5f5;width:210px}
+table.kv th{text-align:left;background:#f5f5f5;width:210px;white-space:nowrap}
 table.kv{font-size:13px}
 figure{margin:10px 0}
 figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:12px;color:#444}
+.gallery{display:flex;flex-wrap:wrap;gap:10px;margin:8px 0}
+.gallery figure{margin:0;flex:0 0 calc((100% - 20px) / 3)}
+.gallery figure img{width:100%;image-rendering:pixelated}
 .note{font-size:11px;color:#555;margin:0 0 10px}
 pre{background:#f5f5f5;padding:6px;white-space:pre-wrap;word-break:break-all;font-size:12px}
 nav{font-size:12px;margin:6px 0 12px}
@@ -75,6 +78,10 @@ def _block_html(block):
         return (f'<figure><img alt="{_e(caption)}" style="width:{100 * width:.0f}%" '
                 f'src="{png_data_uri(path)}"><figcaption>{_e(caption)}</figcaption>'
                 "</figure>\n")
+    if kind == "gallery":
+        return '<div class="gallery">' + "".join(
+            f'<figure><img alt="{_e(c)}" src="{png_data_uri(p)}"><figcaption>{_e(c)}'
+            "</figcaption></figure>" for p, c in block[1]) + "</div>\n"
     if kind == "break":
         return '<div class="pagebreak"></div>\n'
     raise ValueError(f"unknown report block {kind!r}")
@@ -139,6 +146,40 @@ def qt_html(report, page_width):
     return "".join(out) + "</body></html>"
 
 
+#: cells of at most this many characters never wrap in Qt's tables (numbers, ids, roles)
+QT_NOWRAP = 12
+
+
+def _qt_header(h):
+    """A header on lines of whole words, as long as its longest word (6 characters at
+    least), for Qt (which would break a word of a squeezed column anywhere)."""
+    import textwrap
+    width = max([6] + [len(w) for w in str(h).split()])
+    return "<br>".join(_e(line) for line in textwrap.wrap(str(h), width,
+                                                          break_long_words=False))
+
+
+def _qt_table(t):
+    """A table for Qt: short cells and numbers kept on one line (Qt breaks words of a
+    squeezed column anywhere), the marked rows on the marking colour, wide tables in a
+    smaller type so that they fit the page."""
+    num = t.numeric or [False] * len(t.header)
+    size = "font-size:5.5pt;" if len(t.header) > 10 else ""
+    head = "".join(f'<th bgcolor="#eef2f7" style="white-space:nowrap"><span style="{size}">'
+                   f"{_qt_header(h)}</span></th>" for h in t.header)
+    rows = []
+    for i, row in enumerate(t.rows):
+        bg = ' bgcolor="#fde2dc"' if t.marked and t.marked[i] else ""
+        rows.append(f"<tr{bg}>" + "".join(
+            f'<td align="{"right" if n else "left"}" style="{size}'
+            + ("white-space:nowrap" if n or len(str(v)) <= QT_NOWRAP else "")
+            + f'">{_e(v)}</td>' for v, n in zip(row, num)) + "</tr>")
+    note = f" <i>({_e(t.note)})</i>" if t.note else ""
+    return (f"<p><b>{_e(t.caption)}</b>{note}</p><table width=\"100%\" border=\"1\" "
+            f"cellspacing=\"0\" cellpadding=\"1\"><thead><tr>{head}</tr></thead>"
+            f"{''.join(rows)}</table>")
+
+
 def _qt_block(b, page_width):
     kind = b[0]
     if kind == "figure":
@@ -147,21 +188,18 @@ def _qt_block(b, page_width):
                 f'<br><span style="font-size:7pt;color:#444444">{_e(caption)}</span></p>')
     if kind == "break":
         return '<p style="page-break-before:always"></p>'
+    if kind == "gallery":
+        n = b[2]
+        w = int(page_width / n * 0.9)
+        cells = [f'<td align="center"><img width="{w}" src="{png_data_uri(p)}"><br>'
+                 f'<span style="font-size:7pt;color:#444444">{_e(c)}</span></td>'
+                 for p, c in b[1]]
+        rows = ["<tr>" + "".join(cells[i:i + n]) + "</tr>" for i in range(0, len(cells), n)]
+        return f'<table cellspacing="4" cellpadding="0">{"".join(rows)}</table>'
     if kind == "table":
-        t = b[1]
-        num = t.numeric or [False] * len(t.header)
-        head = "".join(f'<th bgcolor="#eef2f7">{_e(h)}</th>' for h in t.header)
-        rows = []
-        for i, row in enumerate(t.rows):
-            bg = ' bgcolor="#fde2dc"' if t.marked and t.marked[i] else ""
-            wt = "<b>{}</b>" if t.marked and t.marked[i] else "{}"
-            rows.append(f"<tr{bg}>" + "".join(
-                f'<td align="{"right" if n else "left"}">{wt.format(_e(v))}</td>'
-                for v, n in zip(row, num)) + "</tr>")
-        note = f" <i>({_e(t.note)})</i>" if t.note else ""
-        return (f"<p><b>{_e(t.caption)}</b>{note}</p><table width=\"100%\" border=\"1\" "
-                f"cellspacing=\"0\" cellpadding=\"2\"><thead><tr>{head}</tr></thead>"
-                f"{''.join(rows)}</table>")
+        return _qt_table(b[1])
+    if kind == "code":      # Qt does not wrap <pre>: a paragraph in a fixed font wraps
+        return f'<p style="font-family:monospace;background-color:#f5f5f5">{_e(b[1])}</p>'
     if kind == "kv":
         rows = "".join(f'<tr><th align="left" bgcolor="#f5f5f5">{_e(k)}</th><td>{_e(v)}</td>'
                        "</tr>" for k, v in b[1])

@@ -42,6 +42,7 @@ def _styles(f):
     base = ParagraphStyle("body", fontName=f["regular"], fontSize=9, leading=11.5)
     return dict(
         body=base,
+        para=ParagraphStyle("para", parent=base, spaceBefore=3, spaceAfter=4),
         title=ParagraphStyle("title", parent=base, fontName=f["bold"], fontSize=18,
                              leading=22, spaceAfter=2),
         subtitle=ParagraphStyle("subtitle", parent=base, textColor="#555555", spaceAfter=8),
@@ -112,12 +113,33 @@ def _figure(path, caption, frac, st, width, height):
     return [KeepTogether([Image(path, width=w, height=h), Paragraph(_e(caption), st["caption"])])]
 
 
+def _gallery(items, per_row, st, width):
+    """Small pictures ``per_row`` to a row, each with its caption under it."""
+    from reportlab.lib.utils import ImageReader
+    from reportlab.platypus import Image, Paragraph, Table, TableStyle
+    if not items:
+        return []
+    w = width / per_row - 6
+    cells = []
+    for path, caption in items:
+        iw, ih = ImageReader(path).getSize()
+        cells.append([Image(path, width=w, height=w * ih / iw),
+                      Paragraph(_e(caption), st["caption"])])
+    rows = [cells[i:i + per_row] for i in range(0, len(cells), per_row)]
+    rows[-1] += [""] * (per_row - len(rows[-1]))
+    tab = Table(rows, colWidths=[width / per_row] * per_row, hAlign="LEFT")
+    tab.setStyle(TableStyle([("VALIGN", (0, 0), (-1, -1), "TOP"),
+                             ("LEFTPADDING", (0, 0), (-1, -1), 0),
+                             ("RIGHTPADDING", (0, 0), (-1, -1), 6)]))
+    return [tab]
+
+
 def _kv(rows, st, width):
     from reportlab.lib import colors
     from reportlab.platypus import Paragraph, Table, TableStyle
     data = [[Paragraph(f"<b>{_e(k)}</b>", st["body"]), Paragraph(_e(v), st["body"])]
             for k, v in rows]
-    tab = Table(data, colWidths=[0.25 * width, 0.75 * width], hAlign="LEFT")
+    tab = Table(data, colWidths=[0.3 * width, 0.7 * width], hAlign="LEFT")
     tab.setStyle(TableStyle([("GRID", (0, 0), (-1, -1), 0.4, colors.HexColor("#c8c8c8")),
                              ("BACKGROUND", (0, 0), (0, -1), colors.HexColor("#f5f5f5")),
                              ("VALIGN", (0, 0), (-1, -1), "TOP")]))
@@ -133,7 +155,7 @@ def _flowables(report, st, f, width, height):
         if kind == "h":
             out.append(Paragraph(_e(b[2]), st["h2"]))
         elif kind == "p":
-            out.append(Paragraph(_e(b[1]), st["body"]))
+            out.append(Paragraph(_e(b[1]), st["para"]))
         elif kind == "code":
             out += [Paragraph(_e(b[1]), st["code"]), Spacer(1, 4)]
         elif kind == "kv":
@@ -142,6 +164,8 @@ def _flowables(report, st, f, width, height):
             out += _table(b[1], st, f, width)
         elif kind == "figure":
             out += _figure(b[1], b[2], b[3], st, width, height)
+        elif kind == "gallery":
+            out += _gallery(b[1], b[2], st, width)
         elif kind == "break":
             out.append(PageBreak())
     return out

@@ -17,12 +17,12 @@ __all__ = ["write_pdf_qt"]
 
 
 def write_pdf_qt(report, path):
-    """Write ``report`` to ``path`` (PDF, A4 portrait, 14 mm margins)."""
+    """Write ``report`` to ``path`` (PDF, A4 portrait, 11 mm margins at the sides)."""
     printer = QPrinter(QPrinter.HighResolution)
     printer.setOutputFormat(QPrinter.PdfFormat)
     printer.setOutputFileName(path)
     printer.setPageLayout(QPageLayout(QPageSize(QPageSize.A4), QPageLayout.Portrait,
-                                      QMarginsF(14, 14, 14, 14), QPageLayout.Millimeter))
+                                      QMarginsF(11, 12, 11, 12), QPageLayout.Millimeter))
     printer.setDocName(report.title)
     page = printer.pageLayout().paintRect(QPageLayout.Point).size()
     doc = QTextDocument()
