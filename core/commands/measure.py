@@ -122,15 +122,23 @@ def staged_chips(args, inputs):
             raise
 
 
-def measure_loaded(survey, args, chips=None, progress=None):
+def measure_loaded(survey, args, chips=None, progress=None, watch=None):
     """Measure a survey read from a file naming images: (measured survey, Measurement).
 
     ``chips`` from :func:`staged_chips` (or None) receives a chip per point and
-    plate; on a measurement error the chips measured so far are kept.
+    plate; on a measurement error the chips measured so far are kept.  ``watch``:
+    a chips callback called for every point too (the report's
+    :class:`..measurement.worst_chips.ChipWatch`).
     """
     from ..measurement.measure import measure_survey
+    see = [c for c in (chips, watch) if c is not None]
+
+    def call(*a):
+        for c in see:
+            c(*a)
     try:
-        return measure_survey(survey, measure_options(args), chips=chips, progress=progress)
+        return measure_survey(survey, measure_options(args), chips=call if see else None,
+                              progress=progress)
     except SurveyError:
         if chips is not None:
             chips.keep = True

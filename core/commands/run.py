@@ -55,7 +55,12 @@ def add_picture_arguments(sp):
 
 
 def picture_request(args):
-    """The :class:`OutputRequest` of the parsed options, with the picture options."""
+    """The :class:`OutputRequest` of the parsed options, with the picture options.
+    ``--dem`` draws under the pictures, so it cannot go with ``--no-pictures``."""
+    from ..input.errors import SurveyError
+    if getattr(args, "dem", None) and getattr(args, "no_pictures", False):
+        raise SurveyError("--dem draws the terrain under map.png and the section pictures: "
+                          "it cannot go with --no-pictures (drop one of the two)")
     request = output_request(args)
     request.all_profiles = bool(getattr(args, "all_profiles", False))
     request.dem = getattr(args, "dem", None)
@@ -77,18 +82,18 @@ def load_survey(path, check_crs=True):
 
 
 def reduce_loaded(survey, grid_scale, method=None, progress=None, check_crs=True, args=None,
-                  alpha=0.05, chips=None):
+                  alpha=0.05, chips=None, watch=None):
     """Reduce a survey read by :func:`load_survey`: (survey, results).  A survey naming
-    images is measured first (the options in ``args``, the chips to ``chips``, see
-    commands/measure.py) and the survey returned is the measured one; ``alpha`` is
-    the level of the significance tests."""
+    images is measured first (the options in ``args``, the chips to ``chips``, every
+    point to ``watch``, see commands/measure.py) and the survey returned is the
+    measured one; ``alpha`` is the level of the significance tests."""
     from ..input.crs import add_survey_crs_lineage
     from ..method.dispatch import reduce_survey
     if survey.options.get("images") is not None:
         stage = getattr(progress, "stage", None)      # a ProgressBar: measuring, reducing
         if stage:
             stage("measuring", 0.0, 0.35)
-        survey, _ = measure_loaded(survey, args, chips, progress)
+        survey, _ = measure_loaded(survey, args, chips, progress, watch)
         if stage:
             stage("reducing", 0.35, 0.5)
     res = reduce_survey(survey, method=method, grid_scale=grid_scale, progress=progress,
@@ -101,11 +106,15 @@ def reduce_loaded(survey, grid_scale, method=None, progress=None, check_crs=True
     return survey, res
 
 
-def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05):
+def load_and_reduce(path, method=None, progress=None, check_crs=True, args=None, alpha=0.05,
+                    watch=None):
     """Read, check and reduce a survey file: (survey, results); see
-    :func:`reduce_loaded`."""
+    :func:`reduce_loaded`.  The chips of ``args.chips`` are written when the
+    measurement ends (the caller writes nothing of its own before)."""
     survey, grid_scale = load_survey(path, check_crs)
-    return reduce_loaded(survey, grid_scale, method, progress, check_crs, args, alpha)
+    with staged_chips(args, survey_inputs(path, survey)) as chips:
+        return reduce_loaded(survey, grid_scale, method, progress, check_crs, args, alpha,
+                             chips, watch)
 
 
 def run_survey(args, path):

@@ -12,8 +12,8 @@ from ..input.tables import groups
 
 __all__ = ["history_figure", "history_rows", "picture_name"]
 
-PANELS = (("d_along_common", "along the common line (mm)"),
-          ("d_across_common", "across the common line, right + (mm)"),
+PANELS = (("d_along_common", "along the common line\n(mm)"),
+          ("d_across_common", "across the common line\nright + (mm)"),
           ("dH", "vertical (mm)"))
 
 
