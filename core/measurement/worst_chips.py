@@ -6,7 +6,7 @@ images (centres and window, a few numbers, no pixels) and its caption; it may
 pass every call on to another callback (the ``--chips`` writer).
 :func:`worst_chips` then picks the few worst pointings of the measured record
 and draws their chips (:func:`.chips.chip_png`), reading again only the plate
-pairs they lie on:
+pairs they lie on, one pair at a time:
 
 * every pointing rejected by the measurement (``keep_going``) first;
 * then the pointings of lowest correlation of the two epochs' signals;
@@ -131,16 +131,14 @@ def worst_chips(survey, watch, n=WORST_CHIPS, by_sigma=BY_SIGMA):
     measurement = survey.options.get("measurement")
     if images is None or measurement is None:
         return []
-    cache = {}
-    out = []
-    for key, why, corr, mpx, mpz, detail in _choose(measurement, n, by_sigma):
-        where, status = watch.where.get(key, (None, None))
-        if where is None:
-            continue
-        if key[:2] not in cache:
-            pair = images.pairs[key[:2]]
-            cache[key[:2]] = [load_grey(pair[e], images.name) for e in ("reference", "current")]
-        png = chip_png(key[0], key[1], key[2], cache[key[:2]], where, status)
-        out.append(Chip(key[0], key[1], key[2], why, float(corr), float(mpx), float(mpz),
-                        detail, png))
-    return out
+    chosen = [c for c in _choose(measurement, n, by_sigma)
+              if watch.where.get(c[0], (None, None))[0] is not None]
+    pngs = {}
+    for plate in dict.fromkeys(c[0][:2] for c in chosen):   # one plate pair in memory
+        pair = images.pairs[plate]
+        imgs = [load_grey(pair[e], images.name) for e in ("reference", "current")]
+        for key in (c[0] for c in chosen if c[0][:2] == plate):
+            pngs[key] = chip_png(key[0], key[1], key[2], imgs, *watch.where[key])
+        del imgs
+    return [Chip(key[0], key[1], key[2], why, float(corr), float(mpx), float(mpz), detail,
+                 pngs[key]) for key, why, corr, mpx, mpz, detail in chosen]
