@@ -2,8 +2,8 @@
 
 :class:`ChipWatch` is a ``chips`` callback of :func:`.measure.measure_survey`
 that keeps, per point and plate, only where the point was found on both
-images (centres and window, a few numbers, no pixels) and its caption; it may
-pass every call on to another callback (the ``--chips`` writer).
+images (centres and window, a few numbers, no pixels) and its caption (the
+``--chips`` writer, if any, is called beside it: commands/measure.py).
 :func:`worst_chips` then picks the few worst pointings of the measured record
 and draws their chips (:func:`.chips.chip_png`), reading again only the plate
 pairs they lie on, one pair at a time:
@@ -33,17 +33,14 @@ BY_SIGMA = 2            # of which, at most, chosen for their standard error
 
 class ChipWatch:
     """``chips`` callback of :func:`.measure.measure_survey` keeping where every point
-    was found (no pixels); ``then``: a callback called with the same arguments."""
+    was found (no pixels)."""
 
-    def __init__(self, then=None):
+    def __init__(self):
         self.where = {}
-        self.then = then
 
     def __call__(self, alignment, plate, point, imgs, where, status):
         self.where[(str(alignment), int(plate), str(point))] = (
             tuple(None if w is None else tuple(w) for w in where), status)
-        if self.then is not None:
-            self.then(alignment, plate, point, imgs, where, status)
 
 
 @dataclass
