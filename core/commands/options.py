@@ -14,7 +14,7 @@ from ..outputs.layer_names import LAYER_NAMES
 from ..outputs.writing import DEFAULT_FORMATS, FORMATS, OutputRequest
 
 __all__ = ["add_common_arguments", "add_output_arguments", "output_request", "progress_bar",
-           "significance_level", "exaggeration", "survey_inputs", "METHOD_CHOICES"]
+           "significance_level", "split_list", "add_dem_argument", "exaggeration", "survey_inputs", "METHOD_CHOICES"]
 
 METHOD_CHOICES = ("rigorous", "paper", "adjusted")
 
@@ -50,6 +50,13 @@ def survey_inputs(path, survey):
     return [os.path.abspath(path)] + list(survey.options.get("table_paths", {}).values())
 
 
+def add_dem_argument(sp):
+    """--dem: the terrain under the pictures (run, demo, report)."""
+    sp.add_argument("--dem", metavar="DEM.tif",
+                    help="a terrain model (any GDAL raster, any CRS): a hillshade under the "
+                         "site map and the terrain line in each profile section")
+
+
 def add_output_arguments(sp):
     """Add --format, --layers, --scale and --no-pictures to a subparser."""
     g = sp.add_argument_group("outputs")
@@ -67,7 +74,8 @@ def add_output_arguments(sp):
                                                               "profile_<id>.png pictures")
 
 
-def _split(values):
+def split_list(values):
+    """The values of a repeatable, comma-separated option, lower case, in order."""
     out = []
     if isinstance(values, str):
         values = [values]
@@ -94,12 +102,12 @@ def output_request(args):
 
     Raises SurveyError (one line) on a bad value; called before the reduction.
     """
-    fmts = _split(getattr(args, "format", None)) or list(DEFAULT_FORMATS)
+    fmts = split_list(getattr(args, "format", None)) or list(DEFAULT_FORMATS)
     for f in fmts:
         if f not in FORMATS:
             raise SurveyError(f"--format: unknown output format {f!r}: expected one of "
                               f"{', '.join(FORMATS)}")
-    lays = _split(getattr(args, "layers", None)) or list(LAYER_NAMES[::-1])
+    lays = split_list(getattr(args, "layers", None)) or list(LAYER_NAMES[::-1])
     for n in lays:
         if n not in LAYER_NAMES:
             raise SurveyError(f"--layers: unknown layer {n!r}: expected some of "

@@ -9,7 +9,8 @@ decided in :mod:`..outputs.report`, shared with the QGIS algorithm.
 import shlex
 
 from .measure import add_measure_arguments
-from .options import add_common_arguments, progress_bar, significance_level
+from .options import (add_common_arguments, add_dem_argument, progress_bar,
+                      significance_level, split_list)
 
 __all__ = ["add_command", "run_report"]
 
@@ -26,9 +27,7 @@ def add_command(sub):
                     "and the lineage (inputs with their SHA-256).")
     r.add_argument("survey", metavar="SURVEY.toml")
     add_common_arguments(r)
-    r.add_argument("--dem", metavar="DEM.tif",
-                   help="a terrain model (any GDAL raster, any CRS): a hillshade under the "
-                        "site map and the terrain line in each profile section")
+    add_dem_argument(r)
     r.add_argument("--format", action="append", metavar="FMT",
                    help="html, pdf or both (repeatable or comma separated; default both)")
     add_measure_arguments(r)
@@ -36,10 +35,7 @@ def add_command(sub):
 
 
 def _formats(args):
-    out = []
-    for v in getattr(args, "format", None) or []:
-        out += [x.strip().lower() for x in str(v).split(",") if x.strip()]
-    return list(dict.fromkeys(out)) or ["html", "pdf"]
+    return list(dict.fromkeys(split_list(getattr(args, "format", None)))) or ["html", "pdf"]
 
 
 def _reduce_series(path, method, alpha=0.05):

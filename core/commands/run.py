@@ -6,8 +6,8 @@ its one line and exits 2, and nothing is written then.
 """
 
 from .measure import add_measure_arguments, measure_loaded, measure_options, staged_chips
-from .options import (add_common_arguments, add_output_arguments, output_request, progress_bar,
-                      significance_level, survey_inputs)
+from .options import (add_common_arguments, add_dem_argument, add_output_arguments,
+                      output_request, progress_bar, significance_level, survey_inputs)
 
 __all__ = ["add_commands", "load_survey", "reduce_loaded", "load_and_reduce", "run_survey",
            "add_picture_arguments", "picture_request"]
@@ -49,9 +49,7 @@ def add_picture_arguments(sp):
     g.add_argument("--all-profiles", action="store_true",
                    help="write profile_<id>.png for every profile also past "
                         f"{PROFILE_PICTURE_LIMIT} profiles (default: the site map only then)")
-    g.add_argument("--dem", metavar="DEM.tif",
-                   help="a terrain model (any GDAL raster, any CRS): a hillshade under the "
-                        "map and the terrain line in each profile section")
+    add_dem_argument(g)
 
 
 def picture_request(args):

@@ -5,11 +5,10 @@ luminance, ITU-R 601).  Pillow reads 16-bit grey images at full depth; 16-bit
 RGB comes through Pillow as 8 bits per channel.
 """
 
-import hashlib
-
 import numpy as np
 
 from ..input.errors import SurveyError
+from ..input.files import sha256  # noqa: F401  (the images' SHA-256 in the lineage)
 
 __all__ = ["load_grey", "sha256", "need_pillow", "NEED_MESSAGE"]
 
@@ -62,10 +61,3 @@ def load_grey(image, table_name):
     return a
 
 
-def sha256(path):
-    """Hex SHA-256 of a file."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()

@@ -128,7 +128,8 @@ def write_report(results, survey, outdir, request, inputs, command_line, options
     from .writing import TermAsInterrupt
     bar = progress or ProgressBar(False)
     names = report_names(request.formats)
-    prepare_outdir(outdir, names, request.overwrite, inputs)
+    prepare_outdir(outdir, names, request.overwrite,
+                   list(inputs) + ([request.dem] if request.dem else []))
     _check(results, survey, request)
     terrain = None
     if request.dem:

@@ -17,14 +17,14 @@ residuals, the adjustment's tests and snooping); the lineage (input files
 with their SHA-256, options, command line).
 """
 
-import hashlib
 import math
 import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .pictures import ProfileRows, SectionPainter, map_picture, safe_name
+from .pictures import SectionPainter, map_picture, safe_name
+from ..input.files import sha256
 
 __all__ = ["Report", "Table", "build_report", "lineage", "BENCHMARK_COLUMNS", "fmt"]
 
@@ -220,8 +220,8 @@ def _site_map(rep, results, workdir, terrain, dpi):
 
 
 def _profiles(rep, results, workdir, terrain, dpi, tick):
-    pr = ProfileRows(results)
     painter = SectionPainter(results, dpi=dpi, terrain=terrain)
+    pr = painter.rows                                  # the rows grouped once
     c = results.columns
     cols = _benchmark_cells(c, pr)
     for k, pid in enumerate(pr.ids):
@@ -274,12 +274,13 @@ def _decimals(name, x, dec):
 
 
 def _many_series(rep, epochs, workdir):
-    from .epochs_plot import history_figure
+    from .epochs_plot import history_figure, history_rows
     rep.add("break",)
     rep.add("h", 2, "Many series: history and velocities", "series")
+    rows = history_rows(epochs)                        # the series grouped once
     for k, p in enumerate(epochs.meta["profiles"]):
         path = os.path.join(workdir, f"history_{k:05d}.png")
-        history_figure(epochs, p["id"], path, dpi=90)
+        history_figure(epochs, p["id"], path, dpi=90, rows=rows.get(p["id"]))
         rep.add("figure", path, f"Profile {p['id']}: cumulative shifts since the reference "
                                 "epoch", 0.9)
     v = epochs.velocities
@@ -504,11 +505,7 @@ def lineage(inputs, options, command_line, software="profileshift"):
     for p in inputs:
         if not p or not os.path.isfile(p):
             continue
-        h = hashlib.sha256()
-        with open(p, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-        files.append((os.path.abspath(p), os.path.getsize(p), h.hexdigest()))
+        files.append((os.path.abspath(p), os.path.getsize(p), sha256(p)))
     return dict(files=files, options=dict(options), command_line=command_line,
                 software=software)
 
