@@ -67,6 +67,7 @@ def test_local_grid_in_feet_is_refused(tmp_path, capsys):
     assert main(["run", str(tmp_path / "s" / "survey.toml"), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert "survey.toml, line 3, key crs: CRS " in err and "units foot: expected metres" in err
+    assert "UTM" not in err and "metre axes" in err   # a site grid has no UTM zone to take
     assert not (tmp_path / "o").exists()
 
 

@@ -61,6 +61,8 @@ def check_projected_metres(crs, where=None, lonlat=None):
         raise SurveyError(f"CRS {crs!r} ({c.name}) is not projected: benchmark coordinates "
                           f"must be in a projected CRS in metres{hint}", file, line, key)
     units = {ax.unit_name for ax in c.axis_info[:2]}
+    if is_local_grid(c):   # a site grid has no UTM zone to offer: its axes must change
+        hint = " (define the local grid with metre axes, or convert its coordinates to metres)"
     if not units <= {"metre", "meter", "m"}:
         raise SurveyError(f"CRS {crs!r} ({c.name}) has axis units {', '.join(sorted(units))}: "
                           f"expected metres{hint}", file, line, key)

@@ -149,7 +149,7 @@ def gammaln(x):
 
     Examples
     --------
-    >>> from profileshift.stats import gammaln
+    >>> from profileshift.statistics.distributions import gammaln
     >>> round(float(gammaln(0.5)), 14)  # ln sqrt(pi)
     0.5723649429247
     >>> round(float(gammaln(171.0)), 6)   # ln(170!)
@@ -198,7 +198,7 @@ def betaln(a, b):
 
     Examples
     --------
-    >>> from profileshift.stats import betaln
+    >>> from profileshift.statistics.distributions import betaln
     >>> import math
     >>> abs(float(betaln(0.5, 0.5)) - math.log(math.pi)) < 1e-14
     True
@@ -379,7 +379,7 @@ def betainc(a, b, x):
 
     Examples
     --------
-    >>> from profileshift.stats import betainc
+    >>> from profileshift.statistics.distributions import betainc
     >>> round(float(betainc(1.0, 1.0, 0.3)), 14)   # uniform
     0.3
     >>> round(float(betainc(2.0, 3.0, 0.4)), 12)
@@ -396,7 +396,7 @@ def betaincc(a, b, x):
 
     Examples
     --------
-    >>> from profileshift.stats import betaincc
+    >>> from profileshift.statistics.distributions import betaincc
     >>> round(float(betaincc(2.0, 3.0, 0.4)), 12)
     0.4752
     """
@@ -518,7 +518,7 @@ def gammainc(a, x):
 
     Examples
     --------
-    >>> from profileshift.stats import gammainc
+    >>> from profileshift.statistics.distributions import gammainc
     >>> import math
     >>> abs(float(gammainc(1.0, 2.0)) - (1 - math.exp(-2))) < 1e-15
     True
@@ -533,7 +533,7 @@ def gammaincc(a, x):
 
     Examples
     --------
-    >>> from profileshift.stats import gammaincc
+    >>> from profileshift.statistics.distributions import gammaincc
     >>> import math
     >>> abs(float(gammaincc(1.0, 30.0)) / math.exp(-30) - 1) < 1e-13
     True
@@ -564,7 +564,7 @@ def norm_cdf(z):
 
     Examples
     --------
-    >>> from profileshift.stats import norm_cdf
+    >>> from profileshift.statistics.distributions import norm_cdf
     >>> round(float(norm_cdf(1.959963984540054)), 12)
     0.975
     >>> float(norm_cdf(0.0))
@@ -578,7 +578,7 @@ def norm_sf(z):
 
     Examples
     --------
-    >>> from profileshift.stats import norm_sf
+    >>> from profileshift.statistics.distributions import norm_sf
     >>> round(float(norm_sf(3.0)), 15)
     0.00134989803163
     """
@@ -637,7 +637,7 @@ def t_cdf(t, df):
 
     Examples
     --------
-    >>> from profileshift.stats import t_cdf
+    >>> from profileshift.statistics.distributions import t_cdf
     >>> round(float(t_cdf(12.706204736174707, 1)), 12)
     0.975
     >>> float(t_cdf(0.0, 5))
@@ -651,7 +651,7 @@ def t_sf(t, df):
 
     Examples
     --------
-    >>> from profileshift.stats import t_sf
+    >>> from profileshift.statistics.distributions import t_sf
     >>> round(float(t_sf(1.0, 1)), 12)   # Cauchy: 1/2 - atan(1)/pi
     0.25
     """
@@ -676,7 +676,7 @@ def chi2_cdf(x, df):
 
     Examples
     --------
-    >>> from profileshift.stats import chi2_cdf
+    >>> from profileshift.statistics.distributions import chi2_cdf
     >>> import math
     >>> abs(float(chi2_cdf(2.0, 2)) - (1 - math.exp(-1))) < 1e-15
     True
@@ -690,7 +690,7 @@ def chi2_sf(x, df):
 
     Examples
     --------
-    >>> from profileshift.stats import chi2_sf
+    >>> from profileshift.statistics.distributions import chi2_sf
     >>> round(float(chi2_sf(5.991464547107979, 2)), 12)
     0.05
     """
@@ -736,7 +736,7 @@ def f_cdf(x, dfn, dfd):
 
     Examples
     --------
-    >>> from profileshift.stats import f_cdf
+    >>> from profileshift.statistics.distributions import f_cdf
     >>> round(float(f_cdf(3.7082648190468435, 3, 10)), 12)
     0.95
     """
@@ -748,7 +748,7 @@ def f_sf(x, dfn, dfd):
 
     Examples
     --------
-    >>> from profileshift.stats import f_sf
+    >>> from profileshift.statistics.distributions import f_sf
     >>> round(float(f_sf(1.0, 2, 2)), 12)   # F(2, 2): sf = 1 / (1 + x)
     0.5
     """
@@ -872,7 +872,7 @@ def norm_ppf(p):
 
     Examples
     --------
-    >>> from profileshift.stats import norm_ppf
+    >>> from profileshift.statistics.distributions import norm_ppf
     >>> round(float(norm_ppf(0.975)), 9)
     1.959963985
     >>> float(norm_ppf(0.5))
@@ -899,7 +899,7 @@ def t_ppf(p, df):
 
     Examples
     --------
-    >>> from profileshift.stats import t_ppf
+    >>> from profileshift.statistics.distributions import t_ppf
     >>> round(float(t_ppf(0.975, 7)), 4)
     2.3646
     >>> round(float(t_ppf(0.95, 10)), 4)
@@ -936,7 +936,7 @@ def chi2_ppf(p, df):
 
     Examples
     --------
-    >>> from profileshift.stats import chi2_ppf
+    >>> from profileshift.statistics.distributions import chi2_ppf
     >>> round(float(chi2_ppf(0.95, 2)), 4)
     5.9915
     >>> round(float(chi2_ppf(0.95, 10)), 3)
@@ -956,7 +956,7 @@ def f_ppf(p, dfn, dfd):
 
     Examples
     --------
-    >>> from profileshift.stats import f_ppf
+    >>> from profileshift.statistics.distributions import f_ppf
     >>> round(float(f_ppf(0.95, 3, 10)), 4)
     3.7083
     >>> round(2 * float(f_ppf(0.95, 2, 292)), 3)
@@ -1003,7 +1003,7 @@ def ncx2_cdf(x, df, nc):
 
     Examples
     --------
-    >>> from profileshift.stats import ncx2_cdf, chi2_cdf
+    >>> from profileshift.statistics.distributions import ncx2_cdf, chi2_cdf
     >>> bool(abs(ncx2_cdf(3.0, 2, 0.0) - chi2_cdf(3.0, 2)) < 1e-15)
     True
     """
@@ -1028,7 +1028,7 @@ def ncf_cdf(x, dfn, dfd, nc):
 
     Examples
     --------
-    >>> from profileshift.stats import ncf_cdf, f_cdf
+    >>> from profileshift.statistics.distributions import ncf_cdf, f_cdf
     >>> bool(abs(ncf_cdf(2.0, 3, 20, 0.0) - f_cdf(2.0, 3, 20)) < 1e-14)
     True
     """
@@ -1106,7 +1106,7 @@ def _noncentrality(p, alpha=0.05, beta=0.20, dof=np.inf):
 
     Examples
     --------
-    >>> from profileshift.stats import noncentrality
+    >>> from profileshift.statistics.distributions import noncentrality
     >>> round(float(noncentrality(1, 0.001, 0.20)), 2)   # Baarda: 17.07
     17.07
     >>> round(float(noncentrality(1, 0.05, 0.20)), 2)
@@ -1176,7 +1176,7 @@ def t_halfwidth(s, n, prob=0.683):
 
     Examples
     --------
-    >>> from profileshift.stats import t_halfwidth
+    >>> from profileshift.statistics.distributions import t_halfwidth
     >>> round(float(t_halfwidth(2.0, 8)), 4)   # t_{0.8415, 7} * 2 / sqrt(8)
     0.7619
     >>> round(float(t_halfwidth(1.0, 8, 0.95)), 4)
@@ -1207,7 +1207,7 @@ def bessel_std(values, axis=-1):
 
     Examples
     --------
-    >>> from profileshift.stats import bessel_std
+    >>> from profileshift.statistics.distributions import bessel_std
     >>> round(float(bessel_std([2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0])), 6)
     2.13809
     """

@@ -156,7 +156,7 @@ def quadratic_form(d, Q, pinv=False):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import quadratic_form
+    >>> from profileshift.statistics.significance import quadratic_form
     >>> float(quadratic_form([3.0, 4.0], np.diag([1.0, 4.0])))
     13.0
     """
@@ -237,7 +237,7 @@ def displacement_test(d, Q, alpha=0.05, dof=np.inf, pinv=False):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import displacement_test
+    >>> from profileshift.statistics.significance import displacement_test
     >>> r = displacement_test([[3.0, 0.0], [1.0, 1.0]], np.eye(2))
     >>> r.statistic.tolist(), round(float(r.critical), 4), r.moving.tolist()
     ([9.0, 2.0], 5.9915, [True, False])
@@ -300,7 +300,7 @@ def minimal_detectable_displacement(Q, alpha=0.05, beta=0.20, dof=np.inf,
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import minimal_detectable_displacement
+    >>> from profileshift.statistics.significance import minimal_detectable_displacement
     >>> round(float(minimal_detectable_displacement(np.eye(1), 0.001, 0.2)), 3)
     4.132
     """
@@ -384,7 +384,7 @@ def error_ellipse(Q, conf=0.95, dof=np.inf):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import error_ellipse
+    >>> from profileshift.statistics.significance import error_ellipse
     >>> a, b, az = error_ellipse(np.diag([4.0, 1.0]), conf=None)
     >>> float(a), float(b), float(az)
     (2.0, 1.0, 90.0)
@@ -416,7 +416,7 @@ def pooled_variance(s01, f1, s02, f2):
 
     Examples
     --------
-    >>> from profileshift.significance import pooled_variance
+    >>> from profileshift.statistics.significance import pooled_variance
     >>> round(float(pooled_variance(1.08, 146, 1.01, 146)), 6)
     1.09325
     """
@@ -467,7 +467,7 @@ def congruence_test(x1, Q1, s01, f1, x2, Q2, s02, f2, alpha=0.05, pooled=False):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import congruence_test
+    >>> from profileshift.statistics.significance import congruence_test
     >>> x1 = np.zeros((2, 2)); x2 = np.array([[1.0, 0.0], [0.0, 0.5]])
     >>> r = congruence_test(x1, np.eye(4), 1.0, 100, x2, np.eye(4), 1.0, 100)
     >>> r.points.statistic.tolist(), r.global_rank, round(float(r.global_statistic), 3)
@@ -509,7 +509,7 @@ def translation_datum(n, p=3):
 
     Examples
     --------
-    >>> from profileshift.significance import translation_datum
+    >>> from profileshift.statistics.significance import translation_datum
     >>> translation_datum(2, 2).tolist()
     [[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0]]
     """
@@ -543,7 +543,7 @@ def s_transformation(d, Q, G, weights=None):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import s_transformation, translation_datum
+    >>> from profileshift.statistics.significance import s_transformation, translation_datum
     >>> d = np.array([1.0, 2.0, 6.0])
     >>> ds, _ = s_transformation(d, np.eye(3), translation_datum(3, 1), [1, 1, 0])
     >>> ds.tolist()
@@ -596,7 +596,7 @@ def iwst(d, Q, G, tol, zero, max_iter=20):
     Examples
     --------
     >>> import numpy as np
-    >>> from profileshift.significance import iwst, translation_datum
+    >>> from profileshift.statistics.significance import iwst, translation_datum
     >>> d = np.array([1.0, 1.1, 0.9, 1.0, 5.0])   # one point moved by 4
     >>> ds, _, w, it = iwst(d, np.eye(5), translation_datum(5, 1), 1e-6, 1e-9)
     >>> np.round(ds, 3).tolist() == [0.0, 0.1, -0.1, 0.0, 4.0]
