@@ -62,13 +62,15 @@ role of each base point (station, target, control), component (across, along, up
 Baarda's w, its redundancy number, the critical value and whether it is rejected.</li>
 </ul>
 <p>Exaggeration 0 chooses one so that the largest vector is about 7 % of the site.</p>
-<p>Temporary outputs (the dialog's default) are memory layers, as QGIS's own algorithms
-give; they are filled in bulk (through a GeoPackage in QGIS's temporary folder, removed at
-once) and are lost when QGIS closes unless saved. For large surveys write GeoPackage
-files: with 10<sup>5</sup> benchmarks a run to GeoPackage files takes about 1.5 times
-QGIS's native:geometrybyexpression making one line layer of the same size, a run to
-temporary layers about 7 times that algorithm's run to a temporary layer (QGIS's memory
-layers copy every attribute one by one; these layers have some 50 fields).</p>
+<p>Temporary outputs (the dialog's default) are GeoPackages in QGIS's temporary
+processing folder, not memory layers: QGIS counts them as temporary layers, as it does
+memory layers, and removes that folder when it closes, as it does for the temporary
+outputs of its GDAL algorithms (save them to keep them). Filled in bulk, they
+take about half the time of a memory layer, which QGIS fills attribute by attribute (these
+layers have some 50 fields). Even so, with 10<sup>5</sup> benchmarks reading and reducing
+the survey take longer than QGIS's native:geometrybyexpression making one temporary line
+layer of that size: for large surveys write GeoPackage files, about 1.5 times that
+algorithm's run to a file.</p>
 """
 
 

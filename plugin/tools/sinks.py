@@ -4,10 +4,14 @@ and discarded (files removed) when the user cancels.
 * A GeoPackage file destination is filled by ``core.outputs.gpkg_fill`` once
   QGIS has created the table (same table, CRS, fields and spatial index as its
   own sink writes).
-* A temporary output (the dialog's default: a memory layer) is filled the same
-  way in a GeoPackage in QGIS's temporary folder, which QGIS then copies (in
-  C++) into a new memory layer that takes the sink's place; the GeoPackage is
-  removed.  The user gets a memory layer, as from QGIS's own algorithms.
+* A temporary output (the dialog's default) is filled the same way in a
+  GeoPackage in QGIS's temporary processing folder, and that GeoPackage layer
+  takes the place of the sink's memory layer.  QGIS counts it as temporary
+  (``QgsMapLayer.isTemporary``, as a memory layer) and removes the folder when
+  it exits, as for the temporary files of its GDAL algorithms.  Copying it
+  into a memory layer (``materialize``) took longer than filling it.  Where
+  that GeoPackage cannot be created, features go through the sink into the
+  memory layer.
 * Any other destination (shapefile, GeoJSON, ...) gets features through the
   sink.
 """
@@ -18,7 +22,6 @@ import sqlite3
 import weakref
 
 from qgis.core import (
-    QgsFeatureRequest,
     QgsProcessingException,
     QgsProcessingUtils,
     QgsVectorFileWriter,
@@ -30,7 +33,7 @@ from .feedback import Canceled, progress_callback
 from ...core.outputs import gpkg_fill
 
 __all__ = ["Sinks", "destination_files", "gpkg_destination", "memory_destination",
-           "write_layer", "write_through_provider", "write_memory_layer"]
+           "write_layer", "write_through_provider", "write_temporary_layer"]
 
 
 def destination_files(value, context):
@@ -106,7 +109,7 @@ class Sinks:
         return dict(self.dest)
 
     def replace(self, key, layer):
-        """Put the memory layer ``layer`` in the place of the temporary output
+        """Put the layer ``layer`` in the place of the temporary output
         ``key``: the context's temporary layers and the layers to load (with
         their details) take it instead of the sink's layer."""
         old = self.dest[key]
@@ -160,16 +163,18 @@ def write_layer(sinks, key, fields, columns, names, coords, kind, feedback, lo, 
     A GeoPackage file destination is filled in bulk by
     :func:`..core.gpkg_fill.fill_feature_table` once QGIS has created it (same
     table, CRS, fields and spatial index as its own sink writes); any other
-    destination (memory layer, shapefile, ...) gets features through the sink.
-    Progress in [lo, hi]; raises :class:`Canceled`.
+    destination (shapefile, ...) gets features through the sink, and a
+    temporary output becomes a GeoPackage in QGIS's temporary folder
+    (:func:`write_temporary_layer`).  Progress in [lo, hi]; raises
+    :class:`Canceled`.
     """
     if key not in sinks:
         return
     target = gpkg_destination(sinks.dest[key])
     if target is None:
         memory = memory_destination(sinks, key)
-        if memory is not None and write_memory_layer(sinks, key, memory, fields, columns, names,
-                                                     coords, kind, feedback, lo, hi):
+        if memory is not None and write_temporary_layer(sinks, key, memory, fields, columns,
+                                                        names, coords, kind, feedback, lo, hi):
             return
         write_features(sinks.get(key), fields, column_rows(columns, names),
                        WkbGeometries(coords, kind), feedback, lo, hi)
@@ -236,19 +241,19 @@ def _remove_files(path):
                 pass
 
 
-def write_memory_layer(sinks, key, layer, fields, columns, names, coords, kind, feedback, lo,
-                       hi):
-    """Fill the temporary output ``key`` (its memory ``layer``) in bulk: a GeoPackage
-    in QGIS's temporary folder, filled by ``core.outputs.gpkg_fill``, copied by QGIS
-    into a new memory layer (same name, CRS, fields, features) that replaces the
-    sink's.  False when QGIS cannot create that GeoPackage (the caller then writes
-    features); raises :class:`Canceled`."""
+def write_temporary_layer(sinks, key, layer, fields, columns, names, coords, kind, feedback,
+                          lo, hi):
+    """Fill the temporary output ``key`` (its empty memory ``layer``) in bulk: a
+    GeoPackage in QGIS's temporary folder (same CRS, fields and geometry type,
+    with a spatial index), filled by ``core.outputs.gpkg_fill``, whose layer
+    (same name) replaces the sink's.  False when QGIS cannot create that
+    GeoPackage (the caller then writes features); raises :class:`Canceled`."""
     context = sinks.context
-    path = QgsProcessingUtils.generateTempFilename("profileshift_%s.gpkg" % key.lower())
+    table = "profileshift_%s" % key.lower()
+    path = QgsProcessingUtils.generateTempFilename("%s.gpkg" % table)
     options = QgsVectorFileWriter.SaveVectorOptions()
     options.driverName = "GPKG"
-    options.layerName = "bulk"
-    options.layerOptions = ["SPATIAL_INDEX=NO"]
+    options.layerName = table
     writer = QgsVectorFileWriter.create(path, fields, layer.wkbType(), layer.crs(),
                                         context.transformContext(), options)
     failed = writer.hasError() != QgsVectorFileWriter.NoError
@@ -256,27 +261,19 @@ def write_memory_layer(sinks, key, layer, fields, columns, names, coords, kind, 
     if failed:
         _remove_files(path)
         return False
+    sinks.new_files.append(path)   # removed again on cancel
     try:
-        mid = lo + 0.5 * (hi - lo)
-        gpkg_fill.fill_feature_table(path, "bulk", columns, names, coords, kind,
-                                     progress_callback(feedback, lo, mid))
-        source = QgsVectorLayer(path + "|layername=bulk", "bulk", "ogr")
-        request = QgsFeatureRequest().setSubsetOfAttributes(
-            [i for i, f in enumerate(source.fields()) if f.name() in set(names)])
-        copy = source.materialize(request, feedback)
-        del source
+        gpkg_fill.fill_feature_table(path, table, columns, names, coords, kind,
+                                     progress_callback(feedback, lo, hi))
     except (sqlite3.Error, gpkg_fill.GpkgFillError):
         _remove_files(path)
         return False
-    finally:
-        gc.collect()
-    _remove_files(path)
-    if feedback is not None and feedback.isCanceled():
-        raise Canceled()
-    if copy is None or copy.featureCount() != len(coords):
+    result = QgsVectorLayer("%s|layername=%s" % (path, table), layer.name(), "ogr")
+    if not result.isValid() or result.featureCount() != len(coords):
+        del result
+        _remove_files(path)
         return False
-    copy.setName(layer.name())
-    sinks.replace(key, copy)
+    sinks.replace(key, result)
     if feedback is not None:
         feedback.setProgress(hi)
     return True

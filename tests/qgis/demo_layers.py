@@ -102,10 +102,16 @@ def shift_parameters(folder=None, **extra):
 
 
 def layer_columns(layer):
-    """{field: list of values} of a layer (NULL -> None)."""
-    names = [f.name() for f in layer.fields()]
+    """{field: list of values} of a layer (NULL -> None), without a
+    GeoPackage's ``fid`` (its primary key, not a result column; temporary
+    outputs are GeoPackages too)."""
+    pk = set(layer.primaryKeyAttributes()) if layer.providerType() == "ogr" else set()
+    keep = [i for i, f in enumerate(layer.fields()) if not (i in pk and f.name() == "fid")]
+    names = [layer.fields()[i].name() for i in keep]
     cols = {n: [] for n in names}
     for feat in layer.getFeatures():
-        for n, v in zip(names, feat.attributes()):
+        attrs = feat.attributes()
+        for n, i in zip(names, keep):
+            v = attrs[i]
             cols[n].append(None if (v is None or (hasattr(v, "isNull") and v.isNull())) else v)
     return cols

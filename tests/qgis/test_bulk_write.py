@@ -1,6 +1,6 @@
 """The bulk GeoPackage path of the result layers (core.gpkg_fill): outputs to
-GeoPackage files and temporary (memory) outputs, filled in bulk, hold exactly
-what QGIS's feature sink writes feature by feature; the spatial index is valid
+GeoPackage files and temporary outputs (GeoPackages in QGIS's temporary
+folder), filled in bulk, hold exactly what QGIS's feature sink writes feature by feature; the spatial index is valid
 and used by QGIS, later edits in QGIS keep it right, and other destinations
 still work."""
 
@@ -94,20 +94,32 @@ def feature_sink_outputs(run_algorithm):
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_temporary_outputs_are_memory_layers_equal_to_the_feature_sink(both,
-                                                                       feature_sink_outputs,
-                                                                       key):
-    import glob
+def test_temporary_outputs_are_temporary_geopackages_equal_to_the_feature_sink(
+        both, feature_sink_outputs, key):
+    """A temporary output is a GeoPackage in QGIS's temporary folder (QGIS marks
+    it temporary, as a memory layer), equal to what the sink writes feature by
+    feature (a memory layer): the same name, CRS, geometry type, fields (after
+    the GeoPackage's fid) and features."""
     _, _, out_mem = both
     layer, ref = out_mem[key], feature_sink_outputs[key]
-    assert layer.providerType() == "memory" and layer.isValid()
+    assert ref.providerType() == "memory"
+    assert layer.providerType() == "ogr" and layer.isValid() and layer.isTemporary()
+    path = layer.source().split("|")[0]
+    temp = _tools("sinks").QgsProcessingUtils.tempFolder()
+    assert path.startswith(temp + "/") and path.endswith(".gpkg")
     assert layer.crs() == ref.crs() and layer.wkbType() == ref.wkbType()
     assert layer.name() == ref.name()
-    assert [(f.name(), f.type()) for f in layer.fields()] == \
-        [(f.name(), f.type()) for f in ref.fields()]
+    fields = [(f.name(), f.type()) for f in layer.fields()]
+    assert fields[0][0] == "fid"
+    assert fields[1:] == [(f.name(), f.type()) for f in ref.fields()]
     _assert_same_layer(layer, ref)
-    # the GeoPackage of the bulk route is gone
-    assert not glob.glob(_tools("sinks").QgsProcessingUtils.tempFolder() + "/*/profileshift_*")
+    con = sqlite3.connect(path)   # and it has a valid spatial index, as file outputs do
+    try:
+        table = con.execute("SELECT table_name FROM gpkg_contents").fetchone()[0]
+        assert con.execute("SELECT rtreecheck(?)", ("rtree_%s_geom" % table,)).fetchone()[0] \
+            == "ok"
+    finally:
+        con.close()
 
 
 def test_geopackage_outputs_equal_the_core(both):
