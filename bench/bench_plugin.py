@@ -1,15 +1,15 @@
 #!/usr/bin/env python3
 """Bench: 10^5 benchmarks through profileshift:benchmarkshifts versus
 native:geometrybyexpression making the same number of line features from the
-same benchmarks layer, to GeoPackage files and to temporary (memory) layers,
-both measured in one run.
+same benchmarks layer, to GeoPackage files and to temporary outputs (native:
+memory layers; ours: GeoPackages in QGIS's temporary folder), both measured in
+one run.
 
 Run with Debian's python3 (QGIS 3.22):
     QT_QPA_PLATFORM=offscreen /usr/bin/python3 bench/bench_plugin.py [--outputs both]
 
 ``--outputs file`` times GeoPackage file destinations only, ``temporary``
-the Processing dialog's default destination (TEMPORARY_OUTPUT: memory
-layers) only, ``both`` (the default) alternates the two kinds in each round
+the Processing dialog's default destination (TEMPORARY_OUTPUT) only, ``both`` (the default) alternates the two kinds in each round
 and prints both ratios.
 
 The synthetic survey: A alignments side by side (default 100) in random directions, each

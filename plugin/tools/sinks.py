@@ -244,8 +244,8 @@ def _remove_files(path):
 def write_temporary_layer(sinks, key, layer, fields, columns, names, coords, kind, feedback,
                           lo, hi):
     """Fill the temporary output ``key`` (its empty memory ``layer``) in bulk: a
-    GeoPackage in QGIS's temporary folder (same CRS, fields and geometry type,
-    with a spatial index), filled by ``core.outputs.gpkg_fill``, whose layer
+    GeoPackage in QGIS's temporary folder (same CRS, fields and geometry type;
+    no spatial index, as a memory layer has none), filled by ``core.outputs.gpkg_fill``, whose layer
     (same name) replaces the sink's.  False when QGIS cannot create that
     GeoPackage (the caller then writes features); raises :class:`Canceled`."""
     context = sinks.context
@@ -254,6 +254,7 @@ def write_temporary_layer(sinks, key, layer, fields, columns, names, coords, kin
     options = QgsVectorFileWriter.SaveVectorOptions()
     options.driverName = "GPKG"
     options.layerName = table
+    options.layerOptions = ["SPATIAL_INDEX=NO"]   # as a memory layer: 10 % of the run
     writer = QgsVectorFileWriter.create(path, fields, layer.wkbType(), layer.crs(),
                                         context.transformContext(), options)
     failed = writer.hasError() != QgsVectorFileWriter.NoError

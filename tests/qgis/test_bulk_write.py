@@ -113,13 +113,13 @@ def test_temporary_outputs_are_temporary_geopackages_equal_to_the_feature_sink(
     assert fields[0][0] == "fid"
     assert fields[1:] == [(f.name(), f.type()) for f in ref.fields()]
     _assert_same_layer(layer, ref)
-    con = sqlite3.connect(path)   # and it has a valid spatial index, as file outputs do
+    con = sqlite3.connect(path)   # a GeoPackage whose contents table knows the extent
     try:
-        table = con.execute("SELECT table_name FROM gpkg_contents").fetchone()[0]
-        assert con.execute("SELECT rtreecheck(?)", ("rtree_%s_geom" % table,)).fetchone()[0] \
-            == "ok"
+        box = con.execute("SELECT min_x, min_y, max_x, max_y FROM gpkg_contents").fetchone()
     finally:
         con.close()
+    e = layer.extent()
+    assert box == pytest.approx((e.xMinimum(), e.yMinimum(), e.xMaximum(), e.yMaximum()))
 
 
 def test_geopackage_outputs_equal_the_core(both):
