@@ -15,13 +15,12 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core.input.errors import SurveyError
 from ..core.method import accuracy_plan
 from ..core.method.accuracy_plan import PLAN_CONTROL_COLUMNS, PLAN_POINT_COLUMNS
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, qgis_factors, transform_to
 from .tools.features import attribute_rows, geometries, write_features
-from .tools.feedback import Canceled, progress_callback
+from .tools.feedback import one_line_errors, progress_callback
 from .tools.reading import line_ends, source_name
 
 
@@ -118,13 +117,9 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
             self.CONTROLS, self.tr("Control choice"), QgsProcessing.TypeVectorPoint,
             optional=True, createByDefault=True))
 
+    @one_line_errors(ValueError)
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._process(parameters, context, feedback)
-        except (SurveyError, ValueError) as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._process(parameters, context, feedback)
 
     def _lines(self, src, crs, context):
         """[(id, S, O)] of the planned alignments (first and last vertex, Z as heights)."""

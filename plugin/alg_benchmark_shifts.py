@@ -9,10 +9,9 @@ from qgis.core import (
 )
 
 from ..core.input import survey as core_survey
-from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_label
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.reading import source_name
 from .tools.reduction import HELP_METHODS, add_method_parameters, method_and_alpha, \
     reduce_and_write
@@ -143,16 +142,12 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
             meta["options"]["grid_scale"] = k
         return core_survey.build_survey(meta, tables, source=meta["name"]), crs
 
+    @one_line_errors()
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            feedback.setProgress(0)
-            method, alpha = method_and_alpha(self, parameters, context)
-            survey, crs = self.build(parameters, context, feedback)
-            feedback.setProgress(20)
-            return reduce_and_write(self, parameters, context, feedback, survey, crs, method,
-                                    alpha)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        feedback.setProgress(0)
+        method, alpha = method_and_alpha(self, parameters, context)
+        survey, crs = self.build(parameters, context, feedback)
+        feedback.setProgress(20)
+        return reduce_and_write(self, parameters, context, feedback, survey, crs, method,
+                                alpha)

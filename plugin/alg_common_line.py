@@ -16,7 +16,7 @@ from ..core.method import frames
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, transform_to
 from .tools.features import extended_rows, write_features
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.reading import check_fields, features_table, line_ends, source_name
 
 
@@ -107,14 +107,10 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
                          first_only=first_only, feedback=feedback)
         return {(None if first_only else aid): _azimuth(a, b) for aid, a, b in ends}
 
+    @one_line_errors()
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._process(parameters, context, feedback)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._process(parameters, context, feedback)
 
     def _alignment_azimuths(self, parameters, context, feedback, table, crs, f_az, al):
         """Grid azimuth of each row's alignment: a field, or the alignments layer."""

@@ -15,13 +15,12 @@ from qgis.core import (
 )
 
 from ..core.input import gridscale
-from ..core.input.errors import SurveyError
 from ..core.method import frames
 from ..core.outputs import layers
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, qgis_factors, transform_to
 from .tools.features import extended_rows, geometries, write_features
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.reading import check_fields, features_table, source_name
 
 MODES = ("map components dE, dN (grid mm)", "alignment components across, along + azimuth")
@@ -124,16 +123,10 @@ for the 1-sigma ellipse), as the ellipses layer of "Benchmark shifts".</p>
         self.addOutput(QgsProcessingOutputNumber(self.EXAGGERATION_USED,
                                                  self.tr("Exaggeration used")))
 
+    @one_line_errors(ValueError)
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._process(parameters, context, feedback)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except ValueError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._process(parameters, context, feedback)
 
     def _fields(self, parameters, context):
         """The chosen field of each role ('' where none)."""

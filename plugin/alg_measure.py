@@ -22,10 +22,9 @@ from qgis.core import (
 )
 
 from ..core.input import survey as core_survey
-from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.features import attribute_rows, fields_for, write_features
-from .tools.feedback import Canceled, progress_callback
+from .tools.feedback import one_line_errors, progress_callback
 
 TRANSFORMS = ("affine", "projective")
 
@@ -104,13 +103,9 @@ python3-pil; the Windows and macOS installers include them).</p>
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, self.tr("Measured pseudo-parallaxes"), QgsProcessing.TypeVector))
 
+    @one_line_errors()
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._process(parameters, context, feedback)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._process(parameters, context, feedback)
 
     def _options(self, parameters, context):
         from ..core.measurement.measure import MeasureOptions

@@ -13,7 +13,6 @@ import shutil
 import tempfile
 
 from qgis.core import (
-    QgsProcessingException,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
@@ -24,7 +23,6 @@ from qgis.core import (
 from ..core import __version__
 from ..core.input import survey as core_survey
 from ..core.input.epoch_survey import read_epoch_survey
-from ..core.input.errors import SurveyError
 from ..core.method.dispatch import reduce_survey
 from ..core.outputs.atomic import check_not_input, write_atomic
 from ..core.outputs.dem import open_dem
@@ -34,7 +32,7 @@ from ..core.outputs.report_content import build_report, lineage
 from ..core.outputs.report_html import write_html
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition, survey_grid_scale
-from .tools.feedback import Canceled, progress_callback
+from .tools.feedback import one_line_errors, progress_callback
 from .tools.report_pdf import write_pdf_qt
 from .tools import temporal
 from .tools.temporal import ALPHA, reduce_series
@@ -98,13 +96,9 @@ line and writes nothing.</p>
             self.PDF, self.tr("Report (PDF)"), self.tr("PDF files (*.pdf)"), optional=True,
             createByDefault=True))
 
+    @one_line_errors()
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._run(parameters, context, feedback)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._run(parameters, context, feedback)
 
     def _run(self, parameters, context, feedback):
         path = self.parameterAsFile(parameters, self.SURVEY, context)

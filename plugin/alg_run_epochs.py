@@ -2,16 +2,14 @@
 profileshift/2 in, the layers of ``profileshift epochs`` out."""
 
 from qgis.core import (
-    QgsProcessingException,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
 )
 
 from ..core.input.epoch_survey import read_epoch_survey
-from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.temporal import (HELP_SERIES_OUTPUTS, add_series_parameters, reduce_series,
                              write_series_outputs)
 
@@ -56,20 +54,16 @@ azimuths grid, clockwise from grid north, degrees.</p>
             self.METHOD, self.tr("Method"), list(METHOD_CHOICES), False, 0))
         add_series_parameters(self)
 
+    @one_line_errors()
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         choice = self.parameterAsEnum(parameters, self.METHOD, context)
-        try:
-            feedback.setProgress(0)
-            es = read_epoch_survey(path)
-            crs = crs_from_definition(es.crs)       # any CRS the CLI reads, or a user CRS
-            check_projected_metres(crs, label=es.crs)
-            method = None if choice == 0 else METHOD_CHOICES[choice]
-            res = reduce_series(self, parameters, context, feedback, es, crs, method)
-            inputs = [path] + list(es.table_paths.values())
-            return write_series_outputs(self, parameters, context, feedback, res, crs, inputs)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        feedback.setProgress(0)
+        es = read_epoch_survey(path)
+        crs = crs_from_definition(es.crs)       # any CRS the CLI reads, or a user CRS
+        check_projected_metres(crs, label=es.crs)
+        method = None if choice == 0 else METHOD_CHOICES[choice]
+        res = reduce_series(self, parameters, context, feedback, es, crs, method)
+        inputs = [path] + list(es.table_paths.values())
+        return write_series_outputs(self, parameters, context, feedback, res, crs, inputs)

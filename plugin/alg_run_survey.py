@@ -1,12 +1,11 @@
 """Run a survey file (profileshift:runsurvey): survey.toml in, the CLI's layers out."""
 
-from qgis.core import QgsProcessingException, QgsProcessingParameterFile
+from qgis.core import QgsProcessingParameterFile
 
 from ..core.input.crs import crs_where
-from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.reduction import HELP_METHODS, add_method_parameters, method_and_alpha, \
     reduce_and_write
 from .tools.result_layers import HELP_OUTPUTS, add_output_parameters
@@ -47,24 +46,20 @@ clockwise from grid north, degrees.</p>
         add_method_parameters(self, first="as in the survey file")
         add_output_parameters(self)
 
+    @one_line_errors()
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
         path = self.parameterAsFile(parameters, self.SURVEY, context)
-        try:
-            feedback.setProgress(0)
-            method, alpha = method_and_alpha(self, parameters, context, first=True)
-            survey = read_two_epoch_survey(path)
-            if survey.options.get("images") is not None:     # plates as images: measure
-                from ..core.measurement.measure import measure_survey
-                survey, _ = measure_survey(survey)
-            feedback.setProgress(20)
-            crs = crs_from_definition(survey.crs)
-            bm = survey.benchmarks
-            check_projected_metres(crs, label=survey.crs, where=crs_where(survey),
-                                   site=(bm.E, bm.N), context=context)
-            return reduce_and_write(self, parameters, context, feedback, survey, crs, method,
-                                    alpha)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        feedback.setProgress(0)
+        method, alpha = method_and_alpha(self, parameters, context, first=True)
+        survey = read_two_epoch_survey(path)
+        if survey.options.get("images") is not None:     # plates as images: measure
+            from ..core.measurement.measure import measure_survey
+            survey, _ = measure_survey(survey)
+        feedback.setProgress(20)
+        crs = crs_from_definition(survey.crs)
+        bm = survey.benchmarks
+        check_projected_metres(crs, label=survey.crs, where=crs_where(survey),
+                               site=(bm.E, bm.N), context=context)
+        return reduce_and_write(self, parameters, context, feedback, survey, crs, method,
+                                alpha)

@@ -12,10 +12,9 @@ from qgis.core import (
     QgsProcessingParameterString,
 )
 
-from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_label
-from .tools.feedback import bulk_work, Canceled
+from .tools.feedback import bulk_work, one_line_errors
 from .tools.reading import source_name, table_from_source
 from .tools.shift_series import shift_series_survey
 from .tools.temporal import (HELP_SERIES_OUTPUTS, add_series_parameters, reduce_series,
@@ -141,14 +140,10 @@ and the field, as the CLI names file, row and column.</p>
             feedback=feedback)
         return es, crs
 
+    @one_line_errors()
     @bulk_work
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            feedback.setProgress(0)
-            es, crs = self.build(parameters, context, feedback)
-            res = reduce_series(self, parameters, context, feedback, es, crs)
-            return write_series_outputs(self, parameters, context, feedback, res, crs)
-        except SurveyError as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        feedback.setProgress(0)
+        es, crs = self.build(parameters, context, feedback)
+        res = reduce_series(self, parameters, context, feedback, es, crs)
+        return write_series_outputs(self, parameters, context, feedback, res, crs)

@@ -27,13 +27,12 @@ from qgis.core import (
 )
 from qgis.PyQt.QtCore import QVariant
 
-from ..core.input.errors import SurveyError
 from ..core.input.stereopair import stereopair_table_from_raw
 from ..core.method import stereo
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, qgis_factors
 from .tools.features import column_values, write_features
-from .tools.feedback import Canceled
+from .tools.feedback import Canceled, one_line_errors
 from .tools.reading import check_fields, source_name, table_from_source
 
 METHODS = ("midpoint", "left")
@@ -194,13 +193,9 @@ of the base frame, with no CRS.</li>
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, self.tr("Stereopair points"), QgsProcessing.TypeVectorPoint))
 
+    @one_line_errors(ValueError)
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 (QGIS's name)
-        try:
-            return self._process(parameters, context, feedback)
-        except (SurveyError, ValueError) as e:
-            raise QgsProcessingException(str(e))
-        except Canceled:
-            raise QgsProcessingException(self.tr("Canceled: no output written"))
+        return self._process(parameters, context, feedback)
 
     def _optional_number(self, parameters, key, context):
         v = parameters.get(key)

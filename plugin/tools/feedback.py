@@ -3,7 +3,8 @@
 * :class:`Canceled` and :func:`progress_callback`: the core's ``progress``
   callables set the Processing progress and stop the work once the user cancels;
 * :func:`survey_exception`: the CLI's one-line message as a
-  ``QgsProcessingException``;
+  ``QgsProcessingException``; :func:`one_line_errors`, the decorator of a
+  ``processAlgorithm`` that turns the core's errors and a cancel into them;
 * :func:`bulk_work`: the garbage collector paused during bulk column work.
 """
 
@@ -11,8 +12,12 @@ import functools
 import gc
 
 from qgis.core import QgsProcessingException
+from qgis.PyQt.QtCore import QCoreApplication
 
-__all__ = ["Canceled", "progress_callback", "survey_exception", "bulk_work", "CHUNK"]
+from ...core.input.errors import SurveyError
+
+__all__ = ["Canceled", "progress_callback", "survey_exception", "one_line_errors", "bulk_work",
+           "CHUNK"]
 
 CHUNK = 5000      # features per cancellation check and progress step
 
@@ -37,6 +42,30 @@ def progress_callback(feedback, lo, hi):
 def survey_exception(error):
     """The CLI's one-line message as a QgsProcessingException."""
     return QgsProcessingException(str(error))
+
+
+def one_line_errors(*also):
+    """Decorator of a ``processAlgorithm``: a :class:`SurveyError` (the CLI's
+    one-line message naming file, row and column) and any exception of the
+    types ``also`` become a ``QgsProcessingException`` with that message, a
+    :class:`Canceled` one saying that no output was written (the sinks have
+    removed what they wrote).  No traceback reaches the user."""
+    kinds = (SurveyError,) + tuple(also)
+
+    def decorate(method):
+        @functools.wraps(method)
+        def run(*args, **kwargs):
+            try:
+                return method(*args, **kwargs)
+            except kinds as e:
+                raise survey_exception(e) from None
+            except Canceled:
+                raise QgsProcessingException(QCoreApplication.translate(
+                    "profileshift", "Canceled: no output written")) from None
+
+        return run
+
+    return decorate
 
 
 def bulk_work(method):
