@@ -7,6 +7,7 @@ a folder.
 """
 
 import os
+from types import SimpleNamespace
 
 import numpy as np
 from qgis.core import (
@@ -21,7 +22,10 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
+from ..core.commands.measure import measure_loaded, staged_chips
+from ..core.commands.options import survey_inputs
 from ..core.input import survey as core_survey
+from ..core.input.errors import SurveyError
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.features import attribute_rows, fields_for, write_features
 from .tools.feedback import one_line_errors, progress_callback
@@ -108,23 +112,26 @@ python3-pil; the Windows and macOS installers include them).</p>
         return self._process(parameters, context, feedback)
 
     def _options(self, parameters, context):
+        """The checked :class:`MeasureOptions` (a value out of its range: the
+        core's one-line message, naming the parameter)."""
         from ..core.measurement.measure import MeasureOptions
         num = {k: self.parameterAsDouble(parameters, k, context) for k in (
             self.SEARCH_MM, self.MIN_CORRELATION, self.MIN_SIGNIFICANCE,
             self.FIDUCIAL_TOLERANCE)}
-        for k in (self.SEARCH_MM, self.MIN_SIGNIFICANCE, self.FIDUCIAL_TOLERANCE):
-            if not num[k] > 0:
-                raise QgsProcessingException(f"{k}: expected a number > 0, got {num[k]}")
         return MeasureOptions(
             search_mm=num[self.SEARCH_MM], min_correlation=num[self.MIN_CORRELATION],
             min_significance=num[self.MIN_SIGNIFICANCE],
             keep_going=self.parameterAsBool(parameters, self.KEEP_GOING, context),
             fiducial_transform=TRANSFORMS[self.parameterAsEnum(
                 parameters, self.FIDUCIAL_TRANSFORM, context)],
-            fiducial_tolerance_mm=num[self.FIDUCIAL_TOLERANCE])
+            fiducial_tolerance_mm=num[self.FIDUCIAL_TOLERANCE]).check({
+                "search_mm": self.SEARCH_MM, "min_correlation": self.MIN_CORRELATION,
+                "min_significance": self.MIN_SIGNIFICANCE,
+                "fiducial_transform": self.FIDUCIAL_TRANSFORM,
+                "fiducial_tolerance_mm": self.FIDUCIAL_TOLERANCE})
 
     def _process(self, parameters, context, feedback):
-        from ..core.measurement.measure import QUALITY_COLUMNS, RECORD_COLUMNS, measure_survey
+        from ..core.measurement.measure import QUALITY_COLUMNS, RECORD_COLUMNS
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         opts = self._options(parameters, context)
         survey = core_survey.read_survey(path)
@@ -132,9 +139,17 @@ python3-pil; the Windows and macOS installers include them).</p>
             raise QgsProcessingException(f"{os.path.basename(path)}: the survey names no "
                                          "images table in [tables] (images = \"images.csv\")")
         chips_dir = self.parameterAsString(parameters, self.CHIPS, context) or None
-        chips = _chip_writer(chips_dir) if chips_dir else None
         tick = progress_callback(feedback, 0.0, 90.0)
-        _, m = measure_survey(survey, opts, chips=chips, progress=tick)
+        # the chips as the CLI's --chips writes them: staged, renamed into the
+        # folder when the measurement ends (also when it fails, to see the
+        # failing point), never over an input; QGIS's destinations overwrite
+        with staged_chips(SimpleNamespace(chips=chips_dir, overwrite=True),
+                          survey_inputs(path, survey)) as chips:
+            try:
+                _, m = measure_loaded(survey, None, chips, tick, options=opts)
+            except SurveyError as e:   # the CLI's option is this dialog's parameter
+                e.message = e.message.replace("--keep-going", "'%s'" % self.tr("Keep going"))
+                raise
         names = RECORD_COLUMNS + QUALITY_COLUMNS
         cols = {n: np.asarray(m.columns[n], dtype=float if n not in (
             "alignment", "id", "pass", "plate") else object) for n in names}
@@ -156,13 +171,3 @@ python3-pil; the Windows and macOS installers include them).</p>
             out[self.CHIPS] = chips_dir
         return out
 
-
-def _chip_writer(folder):
-    """chips callback of measure_survey writing PNGs into ``folder``."""
-    from ..core.measurement.chips import chip_name, chip_png
-    os.makedirs(folder, exist_ok=True)
-
-    def write(aid, plate, point, imgs, where, status):
-        with open(os.path.join(folder, chip_name(aid, plate, point)), "wb") as fh:
-            fh.write(chip_png(aid, plate, point, imgs, where, status))
-    return write

@@ -122,8 +122,12 @@ def staged_chips(args, inputs):
             raise
 
 
-def measure_loaded(survey, args, chips=None, progress=None, watch=None):
+def measure_loaded(survey, args, chips=None, progress=None, watch=None, options=None):
     """Measure a survey read from a file naming images: (measured survey, Measurement).
+
+    The options are ``options`` (a checked
+    :class:`..measurement.measure.MeasureOptions`, as the QGIS algorithm gives)
+    or those of the parsed arguments ``args``.
 
     ``chips`` from :func:`staged_chips` (or None) receives a chip per point and
     plate; on a measurement error the chips measured so far are kept.  ``watch``:
@@ -137,7 +141,8 @@ def measure_loaded(survey, args, chips=None, progress=None, watch=None):
         for c in see:
             c(*a)
     try:
-        return measure_survey(survey, measure_options(args), chips=call if see else None,
+        return measure_survey(survey, options or measure_options(args),
+                              chips=call if see else None,
                               progress=progress)
     except SurveyError:
         if chips is not None:

@@ -72,3 +72,31 @@ def test_listed_in_photogrammetry(provider):
     alg = [a for a in provider.algorithms() if a.name() == "measureimages"][0]
     assert alg.groupId() == "photogrammetry"
     assert "SciPy and Pillow" in alg.shortHelpString()
+
+
+def test_an_option_out_of_range_names_the_parameter(run_algorithm, survey, tmp_path):
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("measureimages", {"SURVEY": str(survey / "survey.toml"), "SEARCH_MM": 0.0,
+                                        "CHIPS": str(tmp_path / "chips"),
+                                        "OUTPUT": "TEMPORARY_OUTPUT"})
+    assert str(e.value) == "SEARCH_MM: expected a number > 0, got 0.0"
+    assert not (tmp_path / "chips").exists() or not any((tmp_path / "chips").iterdir())
+
+
+def test_a_failed_match_keeps_the_chips_so_far_and_writes_no_record(run_algorithm, survey,
+                                                                  tmp_path):
+    """As the CLI's --chips: the chips measured up to the failing point are in the
+    folder (the failing one to look at), nothing half-staged, no record."""
+    chips = tmp_path / "chips"
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("measureimages", {"SURVEY": str(survey / "survey.toml"),
+                                        "MIN_CORRELATION": 1.0, "CHIPS": str(chips),
+                                        "OUTPUT": str(tmp_path / "record.gpkg")})
+    msg = str(e.value)
+    assert msg.startswith("images.csv, row 2, column file: 'O' on plate 1 of A1") and \
+        "below the threshold 1.0" in msg and "\n" not in msg
+    assert "'Keep going' rejects the pointing" in msg and "--keep-going" not in msg
+    names = sorted(p.name for p in chips.iterdir())
+    assert names and all(n.endswith(".png") for n in names)   # no staging folder left
+    assert len(names) < 4 * 5
+    assert not (tmp_path / "record.gpkg").exists()
