@@ -2,11 +2,21 @@
 
 import os
 
-from qgis.core import QgsProcessingAlgorithm
+from qgis.core import (
+    QgsProcessingAlgorithm,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFile,
+    QgsProcessingParameterMapLayer,
+    QgsProcessingParameterMultipleLayers,
+    QgsProcessingParameterRasterLayer,
+    QgsProcessingParameterVectorLayer,
+    QgsProviderRegistry,
+)
 from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
 from .sinks import Sinks, destination_files
+from ...core.outputs.atomic import check_not_input
 from .styles import StylePostProcessor, style_path
 from ..paths import ICON_PATH
 
@@ -41,11 +51,45 @@ class ProfileShiftAlgorithm(QgsProcessingAlgorithm):
         return "https://github.com/profileshift/profileshift"
 
     # ---- sinks ---------------------------------------------------------
-    def open_sinks(self, parameters, context, specs):
+    def input_files(self, parameters, context):
+        """The files the run reads through its parameters: those of its input
+        layers (any provider that names a file) and of its file parameters."""
+        files = []
+        for d in self.parameterDefinitions():
+            name = d.name()
+            if parameters.get(name) is None:
+                continue
+            if isinstance(d, QgsProcessingParameterFile):
+                files.append(self.parameterAsFile(parameters, name, context))
+                continue
+            if isinstance(d, QgsProcessingParameterMultipleLayers):
+                layers = self.parameterAsLayerList(parameters, name, context)
+            elif isinstance(d, (QgsProcessingParameterFeatureSource,
+                                QgsProcessingParameterVectorLayer,
+                                QgsProcessingParameterRasterLayer,
+                                QgsProcessingParameterMapLayer)):
+                layers = [self.parameterAsLayer(parameters, name, context)]
+            else:
+                continue
+            for layer in layers:
+                if layer is not None:
+                    parts = QgsProviderRegistry.instance().decodeUri(layer.providerType(),
+                                                                     layer.source())
+                    files.append(parts.get("path") or "")
+        return [f for f in files if f]
+
+    def open_sinks(self, parameters, context, specs, inputs=()):
         """Create the sinks named in ``specs`` [(key, fields, wkb_type, crs, style)].
 
-        Returns a :class:`Sinks` (only the outputs the user asked for).
+        Returns a :class:`Sinks` (only the outputs the user asked for).  A file
+        destination that is one of the inputs (those of the parameters and
+        ``inputs``, e.g. a survey file's tables) stops the run, as the CLI does,
+        before any sink is created.
         """
+        reads = self.input_files(parameters, context) + [str(p) for p in inputs if p]
+        for key, *_ in specs:
+            for path in destination_files(parameters.get(key), context):
+                check_not_input(path, reads)
         sinks = Sinks(context)
         for key, fields, wkb, crs, style in specs:
             new = [p for p in destination_files(parameters.get(key), context)

@@ -102,4 +102,6 @@ def reduce_and_write(alg, parameters, context, feedback, survey, crs, method=Non
             else feedback.reportError("warning: " + w)
     feedback.pushInfo("%s: %d benchmarks, method %s, epochs %s -> %s" % (
         survey.name, len(results), results.meta["method"], survey.epochs[0], survey.epochs[1]))
-    return write_result_layers(alg, parameters, context, feedback, results, crs, 50, 100)
+    inputs = list(survey.options.get("table_paths", {}).values())
+    return write_result_layers(alg, parameters, context, feedback, results, crs, 50, 100,
+                               inputs)

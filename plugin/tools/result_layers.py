@@ -126,10 +126,13 @@ def write_tables(sinks, data, context, feedback, lo, hi):
             details.setPostProcessor(FittedStyle.create(core_styles.qml(name, values)))
 
 
-def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.0, hi=100.0):
+def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.0, hi=100.0,
+                        inputs=()):
     """Write the requested result layers; returns the outputs dict.
 
-    On cancel every sink of the run is discarded (nothing left behind).
+    On cancel every sink of the run is discarded (nothing left behind); a
+    destination that is an input (``inputs``: files read besides the
+    parameters) stops the run before anything is written.
     """
     x = alg.parameterAsDouble(parameters, EXAGGERATION, context)
     conf = alg.parameterAsDouble(parameters, CONFIDENCE, context)
@@ -155,7 +158,7 @@ def write_result_layers(alg, parameters, context, feedback, results, crs, lo=50.
     w_table = _w_test_data(parameters, results)
     if w_table is not None:
         specs.append((W_TESTS, w_table[0], QgsWkbTypes.NoGeometry, crs, None))
-    sinks = alg.open_sinks(parameters, context, specs)
+    sinks = alg.open_sinks(parameters, context, specs, inputs)
 
     def write():
         write_tables(sinks, data, context, feedback, lo, hi)

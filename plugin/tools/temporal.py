@@ -311,7 +311,7 @@ def write_series_outputs(alg, parameters, context, feedback, res, crs, inputs=()
     names = _history_names(res, folder, inputs, feedback) if folder else []
     if feedback.isCanceled():
         raise Canceled()
-    sinks = alg.open_sinks(parameters, context, specs)
+    sinks = alg.open_sinks(parameters, context, specs, inputs)
     pictures = []
 
     def write():

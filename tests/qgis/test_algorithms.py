@@ -343,6 +343,29 @@ def test_bad_parameters_and_files(run_algorithm, tmp_path):
         run_algorithm("benchmarkshifts", shift_parameters(BENCHMARKS=geo))
 
 
+def test_an_output_onto_an_input_is_refused_and_writes_nothing(run_algorithm, tmp_path):
+    """A destination that is an input layer's file, or a table or the file of a
+    survey, stops the run with the CLI's message; the input stays as it was and
+    no other output is written."""
+    folder = tmp_path / "survey"
+    shutil.copytree(demo_dir(), folder)
+    benchmarks = folder / "benchmarks.csv"
+    before = benchmarks.read_bytes()
+    vectors = tmp_path / "vectors.gpkg"
+    params = shift_parameters(folder, OUTPUT=str(benchmarks), VECTORS=str(vectors),
+                              BENCHMARKS=csv_layer(benchmarks, points=True))
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("benchmarkshifts", params)
+    assert str(e.value) == "%s: the output would overwrite an input; choose another folder" % (
+        benchmarks)
+    for target in (benchmarks, folder / "survey.toml"):
+        with pytest.raises(QgsProcessingException, match="would overwrite an input"):
+            run_algorithm("runsurvey", {"SURVEY": str(folder / "survey.toml"),
+                                        "OUTPUT": str(target), "VECTORS": str(vectors)})
+    assert benchmarks.read_bytes() == before
+    assert not vectors.exists()
+
+
 # ---- cancel -----------------------------------------------------------------
 
 class CancelAt(QgsProcessingFeedback):

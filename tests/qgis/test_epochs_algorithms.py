@@ -319,6 +319,20 @@ def test_cancel_leaves_no_output(run_algorithm, tmp_path, at):
     assert not pictures.exists() or not any(pictures.iterdir())
 
 
+def test_an_output_onto_a_table_of_the_survey_is_refused(run_algorithm, tmp_path):
+    folder = tmp_path / "survey"
+    shutil.copytree(demo_epochs_dir(), folder)
+    before = (folder / "geodetic.csv").read_bytes()
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("runepochs", {"SURVEY": str(folder / "survey.toml"), "HISTORY": None,
+                                    "SERIES": str(folder / "geodetic.csv"),
+                                    "VELOCITIES": str(tmp_path / "v.gpkg")})
+    assert str(e.value).endswith("geodetic.csv: the output would overwrite an input; "
+                                 "choose another folder")
+    assert (folder / "geodetic.csv").read_bytes() == before
+    assert not (tmp_path / "v.gpkg").exists()
+
+
 def test_one_series_only_in_a_survey_file(run_algorithm, tmp_path):
     folder = tmp_path / "one"
     shutil.copytree(demo_epochs_dir(), folder)
