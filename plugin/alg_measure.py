@@ -24,11 +24,13 @@ from qgis.core import (
 
 from ..core.commands.measure import measure_loaded, staged_chips
 from ..core.commands.options import survey_inputs
-from ..core.input import survey as core_survey
 from ..core.input.errors import SurveyError
+from ..core.outputs.atomic import check_not_input
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.features import attribute_rows, fields_for, write_features
 from .tools.feedback import one_line_errors, progress_callback
+from .tools.sinks import destination_files
+from .tools.survey_file import read_two_epoch_survey
 
 TRANSFORMS = ("affine", "projective")
 
@@ -134,10 +136,12 @@ python3-pil; the Windows and macOS installers include them).</p>
         from ..core.measurement.measure import QUALITY_COLUMNS, RECORD_COLUMNS
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         opts = self._options(parameters, context)
-        survey = core_survey.read_survey(path)
+        survey = read_two_epoch_survey(path)
         if survey.options.get("images") is None:
             raise QgsProcessingException(f"{os.path.basename(path)}: the survey names no "
                                          "images table in [tables] (images = \"images.csv\")")
+        for dest in destination_files(parameters.get(self.OUTPUT), context):
+            check_not_input(dest, survey_inputs(path, survey))
         chips_dir = self.parameterAsString(parameters, self.CHIPS, context) or None
         tick = progress_callback(feedback, 0.0, 90.0)
         # the chips as the CLI's --chips writes them: staged, renamed into the

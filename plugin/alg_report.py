@@ -34,6 +34,7 @@ from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition, survey_grid_scale
 from .tools.feedback import one_line_errors, progress_callback
 from .tools.report_pdf import write_pdf_qt
+from .tools.survey_file import check_format
 from .tools import temporal
 from .tools.temporal import ALPHA, reduce_series
 
@@ -103,6 +104,7 @@ line and writes nothing.</p>
     def _run(self, parameters, context, feedback):
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         feedback.setProgress(0)
+        check_format(path)
         if is_many_series(path):
             results, survey, epochs, inputs = self._reduce_series(path, parameters, context,
                                                                   feedback)

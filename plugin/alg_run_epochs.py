@@ -10,6 +10,7 @@ from ..core.input.epoch_survey import read_epoch_survey
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition
 from .tools.feedback import bulk_work, one_line_errors
+from .tools.survey_file import check_format
 from .tools.temporal import (HELP_SERIES_OUTPUTS, add_series_parameters, reduce_series,
                              write_series_outputs)
 
@@ -60,6 +61,7 @@ azimuths grid, clockwise from grid north, degrees.</p>
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         choice = self.parameterAsEnum(parameters, self.METHOD, context)
         feedback.setProgress(0)
+        check_format(path)
         es = read_epoch_survey(path)
         crs = crs_from_definition(es.crs)       # any CRS the CLI reads, or a user CRS
         check_projected_metres(crs, label=es.crs)

@@ -366,6 +366,38 @@ def test_an_output_onto_an_input_is_refused_and_writes_nothing(run_algorithm, tm
     assert not vectors.exists()
 
 
+FILE_ALGORITHMS = {
+    "runsurvey": {"OUTPUT": "TEMPORARY_OUTPUT"},
+    "runepochs": {"SERIES": "TEMPORARY_OUTPUT", "HISTORY": None},
+    "report": {"OUTPUT_PDF": None},
+    "measureimages": {"OUTPUT": "TEMPORARY_OUTPUT"},
+}
+
+
+@pytest.mark.parametrize("algorithm", sorted(FILE_ALGORITHMS))
+def test_an_unknown_format_version_is_named(run_algorithm, tmp_path, algorithm):
+    """A survey file of a format version the core does not read says so at its
+    format key (not that [tables] is missing); a many-series file given to
+    measureimages names the algorithm that runs it."""
+    toml = tmp_path / "survey.toml"      # of a later version: its tables unknown
+    toml.write_text('format = "profileshift/9"\nname = "later"\n[data]\nfiles = ["a.csv"]\n')
+    params = dict(FILE_ALGORITHMS[algorithm], SURVEY=str(toml))
+    if algorithm == "report":
+        params["OUTPUT_HTML"] = str(tmp_path / "report.html")
+    known = "profileshift/1" if algorithm in ("runsurvey", "measureimages") else \
+        "profileshift/1, profileshift/2"
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm(algorithm, params)
+    assert str(e.value) == ("survey.toml, line 1, key format: unknown format 'profileshift/9': "
+                            "expected one of " + known)
+    assert not (tmp_path / "report.html").exists()
+    if algorithm == "measureimages":
+        many = core().__file__.replace("__init__.py", "data/demo_epochs/survey.toml")
+        with pytest.raises(QgsProcessingException) as e:
+            run_algorithm(algorithm, dict(params, SURVEY=many))
+        assert "(profileshift:runepochs)" in str(e.value), str(e.value)
+
+
 # ---- cancel -----------------------------------------------------------------
 
 class CancelAt(QgsProcessingFeedback):

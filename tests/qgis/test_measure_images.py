@@ -100,3 +100,15 @@ def test_a_failed_match_keeps_the_chips_so_far_and_writes_no_record(run_algorith
     assert names and all(n.endswith(".png") for n in names)   # no staging folder left
     assert len(names) < 4 * 5
     assert not (tmp_path / "record.gpkg").exists()
+
+
+def test_the_record_onto_an_input_is_refused(run_algorithm, survey, tmp_path):
+    before = (survey / "images.csv").read_bytes()
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("measureimages", {"SURVEY": str(survey / "survey.toml"),
+                                        "CHIPS": str(tmp_path / "chips"),
+                                        "OUTPUT": str(survey / "images.csv")})
+    assert str(e.value) == "%s: the output would overwrite an input; choose another folder" % (
+        survey / "images.csv")
+    assert (survey / "images.csv").read_bytes() == before
+    assert not (tmp_path / "chips").exists()
