@@ -135,9 +135,11 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
         if src is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
         crs = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        if not crs.isValid():
+        given = crs.isValid()
+        if not given:
             crs = src.sourceCrs()
-        check_projected_metres(crs, "planned alignments")
+        check_projected_metres(crs, "planned alignments",
+                               where=(None if given else source_name(src, "line"), None, None))
         num = {k: self.parameterAsDouble(parameters, k, context) for k in (
             self.STEP, self.START, self.FOCAL_LENGTH, self.INSTRUMENT_HEIGHT, self.SIGMA_PARALLAX,
             self.M_PLAN, self.M_H, self.M_CONTROL, self.TAPING_RATIO, self.CONTROL_DISTANCE)}

@@ -112,7 +112,7 @@ feature ids (the line numbers of a CSV opened as delimited text).</p>
             raise QgsProcessingException(self.invalidSourceError(parameters, self.BENCHMARKS))
         bname = source_name(bsrc, "benchmarks")
         crs = bsrc.sourceCrs()
-        check_projected_metres(crs)
+        check_projected_metres(crs, where=(bname, None, None))
         bt = benchmark_table(self, parameters, self.BENCHMARKS, context, bsrc, bname, feedback)
         tables = {"benchmarks": bt}
         for key, tkey in ((self.PARALLAXES, "parallaxes"), (self.GEODETIC, "geodetic"),

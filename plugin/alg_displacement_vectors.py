@@ -179,9 +179,10 @@ for the 1-sigma ellipse), as the ellipses layer of "Benchmark shifts".</p>
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
         name = source_name(src, "points")
         crs = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        if not crs.isValid():
+        given = crs.isValid()
+        if not given:
             crs = src.sourceCrs()
-        check_projected_metres(crs, "the vectors")
+        check_projected_metres(crs, "the vectors", where=(None if given else name, None, None))
         f = self._fields(parameters, context)
         needed = ([f[self.FIELD_DE], f[self.FIELD_DN]]
                   if self.parameterAsEnum(parameters, self.MODE, context) == 0 else

@@ -22,6 +22,7 @@ from qgis.core import (
 
 from ..core import __version__
 from ..core.input import survey as core_survey
+from ..core.input.crs import crs_where
 from ..core.input.epoch_survey import read_epoch_survey
 from ..core.method.dispatch import reduce_survey
 from ..core.outputs.atomic import check_not_input, write_atomic
@@ -144,7 +145,7 @@ line and writes nothing.</p>
         """Two series: (results, survey, chips, inputs); plates as images measured first."""
         survey = core_survey.read_survey(path)
         crs = crs_from_definition(survey.crs)
-        check_projected_metres(crs, label=survey.crs)
+        check_projected_metres(crs, label=survey.crs, where=crs_where(survey))
         alpha = temporal._alpha(self, parameters, context)     # noqa: SLF001 (one check)
         chips = watch = None
         if survey.options.get("images") is not None:     # plates as images: measure
@@ -168,7 +169,7 @@ line and writes nothing.</p>
         """Many series: (the reported pair's results and survey, the series, inputs)."""
         es = read_epoch_survey(path)
         crs = crs_from_definition(es.crs)
-        check_projected_metres(crs, label=es.crs)
+        check_projected_metres(crs, label=es.crs, where=crs_where(es))
         res = reduce_series(self, parameters, context, feedback, es, crs,
                             self._method(parameters, context))
         pair, results = reported_pair(res)

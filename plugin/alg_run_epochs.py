@@ -6,6 +6,7 @@ from qgis.core import (
     QgsProcessingParameterFile,
 )
 
+from ..core.input.crs import crs_where
 from ..core.input.epoch_survey import read_epoch_survey
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition
@@ -64,7 +65,7 @@ azimuths grid, clockwise from grid north, degrees.</p>
         check_format(path)
         es = read_epoch_survey(path)
         crs = crs_from_definition(es.crs)       # any CRS the CLI reads, or a user CRS
-        check_projected_metres(crs, label=es.crs)
+        check_projected_metres(crs, label=es.crs, where=crs_where(es))
         method = None if choice == 0 else METHOD_CHOICES[choice]
         res = reduce_series(self, parameters, context, feedback, es, crs, method)
         inputs = [path] + list(es.table_paths.values())

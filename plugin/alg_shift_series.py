@@ -121,7 +121,7 @@ and the field, as the CLI names file, row and column.</p>
         """(EpochSurvey, CRS) from the inputs; SurveyError for bad input."""
         bsrc = self._source(parameters, self.BENCHMARKS, context)
         crs = bsrc.sourceCrs()
-        check_projected_metres(crs)
+        check_projected_metres(crs, where=(source_name(bsrc, "benchmarks"), None, None))
         layers = self.parameterAsLayerList(parameters, self.SHIFTS, context)
         if not layers:
             raise QgsProcessingException(self.tr("give at least one shift table"))

@@ -239,7 +239,7 @@ def test_displacement_vectors_geodetic_only_and_reprojected(run_algorithm):
         layer.changeGeometry(feat.id(), QgsGeometry.fromPointXY(
             tr.transform(QgsPointXY(bm.E[b], bm.N[b]))))
     layer.commitChanges()
-    with pytest.raises(QgsProcessingException, match="not projected"):
+    with pytest.raises(QgsProcessingException, match="^geodetic: CRS 'EPSG:4326' .*not projected"):
         run_algorithm("displacementvectors", {"INPUT": layer, "VECTORS": "TEMPORARY_OUTPUT"})
     o = run_algorithm("displacementvectors", {
         "INPUT": layer, "TARGET_CRS": "EPSG:32635", "EXAGGERATION": 1000.0,
@@ -338,9 +338,12 @@ def test_bad_parameters_and_files(run_algorithm, tmp_path):
     with pytest.raises(QgsProcessingException) as e:
         run_algorithm("runsurvey", {"SURVEY": str(bad), "OUTPUT": "TEMPORARY_OUTPUT"})
     assert str(e.value).startswith("survey.toml, line ")
-    geo = csv_layer(demo_dir() / "benchmarks.csv", points=True, crs="EPSG:4326")
-    with pytest.raises(QgsProcessingException, match="is not projected"):
-        run_algorithm("benchmarkshifts", shift_parameters(BENCHMARKS=geo))
+    for crs, what in (("EPSG:4326", "is not projected"), ("EPSG:2229", "has axis units feet")):
+        layer = csv_layer(demo_dir() / "benchmarks.csv", points=True, crs=crs)
+        with pytest.raises(QgsProcessingException) as e:     # the message names the layer
+            run_algorithm("benchmarkshifts", shift_parameters(BENCHMARKS=layer))
+        assert str(e.value).startswith("benchmarks.csv: CRS '%s' (" % crs), str(e.value)
+        assert what in str(e.value)
 
 
 def test_an_output_onto_an_input_is_refused_and_writes_nothing(run_algorithm, tmp_path):

@@ -5,6 +5,7 @@ pictures are written; bad input gives the CLI's one-line message; a cancel leave
 nothing behind."""
 
 import csv
+import re
 import shutil
 from pathlib import Path
 
@@ -289,7 +290,7 @@ def test_other_bad_parameters(run_algorithm, series_dir):
     f.setGeometry(QgsGeometry.fromPointXY(QgsPointXY(27.0, 49.0)))
     geo.dataProvider().addFeatures([f])
     text = _message(run_algorithm, "shiftseries", _shift_parameters(series_dir, BENCHMARKS=geo))
-    assert "is not projected" in text
+    assert text.startswith("benchmarks (lon, lat): CRS 'EPSG:4326' (WGS 84) is not projected")
 
 
 # ---------------------------------------------------------------------------
@@ -356,6 +357,7 @@ def test_geographic_crs_in_a_survey_file(run_algorithm, tmp_path):
     toml.write_text(toml.read_text().replace('crs = "EPSG:32635"', 'crs = "EPSG:4326"'))
     text = _message(run_algorithm, "runepochs", dict(ALL_OUTPUTS, SURVEY=str(toml)))
     assert "EPSG:4326" in text and "projected" in text
+    assert re.match(r"survey\.toml, line \d+, key crs: CRS 'EPSG:4326'", text), text
 
 
 def test_epoch_cells(plugin_package):

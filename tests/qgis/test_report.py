@@ -67,6 +67,22 @@ def test_report_with_a_dem_without_crs_writes_nothing(run_algorithm, tmp_path):
     assert not html.exists()
 
 
+@pytest.mark.parametrize("folder", ["demo", "demo_epochs"])
+def test_report_of_a_survey_in_a_geographic_crs_names_its_crs_key(run_algorithm, tmp_path,
+                                                                   folder):
+    survey = tmp_path / "s"
+    shutil.copytree(demo_dir().parent / folder, survey)
+    toml = survey / "survey.toml"
+    toml.write_text(toml.read_text().replace('crs = "EPSG:32635"', 'crs = "EPSG:4326"'))
+    html = tmp_path / "report.html"
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("report", {"SURVEY": str(toml), "OUTPUT_HTML": str(html),
+                                 "OUTPUT_PDF": ""})
+    assert re.match(r"survey\.toml, line \d+, key crs: CRS 'EPSG:4326' \(WGS 84\) is not "
+                    r"projected", str(e.value)), str(e.value)
+    assert not html.exists()
+
+
 def test_gdal_reader_gives_the_dem_along_the_common_line(tmp_path):
     """The terrain read by GDAL's bindings (the reader inside QGIS) of a plane in
     EPSG:4326: the section equals the plane at the common line's points, turned to
