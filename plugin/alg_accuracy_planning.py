@@ -124,7 +124,8 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
     def _lines(self, src, crs, context):
         """[(id, S, O)] of the planned alignments (first and last vertex, Z as heights)."""
         ends = line_ends(src, "id" if src.fields().indexOf("id") >= 0 else None,
-                         transform_to(src.sourceCrs(), crs, context), with_z=True)
+                         transform_to(src.sourceCrs(), crs, context), with_z=True,
+                         context=context)
         if not ends:
             raise QgsProcessingException(f"{source_name(src, 'planned alignments')}: no line "
                                          "with two or more vertices")

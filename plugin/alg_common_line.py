@@ -104,7 +104,7 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
     def _line_azimuths(self, src, id_field, crs, context, feedback, first_only=False):
         """{alignment id (None with ``first_only``): grid azimuth} of a line layer."""
         ends = line_ends(src, id_field, transform_to(src.sourceCrs(), crs, context),
-                         first_only=first_only, feedback=feedback)
+                         first_only=first_only, feedback=feedback, context=context)
         return {(None if first_only else aid): _azimuth(a, b) for aid, a, b in ends}
 
     @one_line_errors()
@@ -181,7 +181,7 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
         f_az = self.parameterAsString(parameters, self.FIELD_AZIMUTH, context)
         check_fields(src, [f_al, f_dx, f_dy, f_az], name)
         crs = self._crs(parameters, context, src)
-        feats, table, _, _ = features_table(src, name, feedback)
+        feats, table, _, _ = features_table(src, name, feedback, context=context)
         feedback.setProgress(20)
         dX = table.floats(f_dx, allow_empty=True)
         dY = table.floats(f_dy, allow_empty=True)

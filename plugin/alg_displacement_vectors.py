@@ -191,7 +191,8 @@ for the 1-sigma ellipse), as the ellipses layer of "Benchmark shifts".</p>
             raise QgsProcessingException("choose the fields of the two shift components")
         check_fields(src, needed, name)
         feats, table, E, N = features_table(src, name, feedback,
-                                            transform_to(src.sourceCrs(), crs, context))
+                                            transform_to(src.sourceCrs(), crs, context),
+                                            context)
         feedback.setProgress(20)
         dE, dN, cov = self._shifts(parameters, context, feedback, f, table, E, N, crs)
         x = self.parameterAsDouble(parameters, self.EXAGGERATION, context)

@@ -12,6 +12,7 @@ import numpy as np
 from qgis.core import (
     QgsFeatureRequest,
     QgsGeometry,
+    QgsProcessingFeatureSource,
     QgsProcessingException,
     QgsVectorLayer,
     QgsWkbTypes,
@@ -22,8 +23,8 @@ from .feedback import CHUNK, Canceled
 from ...core.input.errors import SurveyError
 from ...core.input.tables import RawTable, TextCodes, factorize
 
-__all__ = ["source_name", "clean_column", "table_from_source", "bulk_layer", "check_fields",
-           "field_floats", "line_ends", "features_table"]
+__all__ = ["source_name", "clean_column", "source_features", "table_from_source", "bulk_layer",
+           "check_fields", "field_floats", "line_ends", "features_table"]
 
 
 def source_name(source, fallback):
@@ -51,7 +52,36 @@ def clean_column(col):
     return out
 
 
-def table_from_source(source, name, feedback=None, with_xy=False, transform=None, layer=None):
+def source_features(source, request=None, name="layer", context=None):
+    """The features of ``source`` (``request``: all), with Processing's invalid
+    geometry setting of ``context`` (default: stop) applied here: an invalid
+    geometry stops with one line naming the layer and the feature, or is
+    skipped, or passes unchecked.  QGIS 3.22's own check throws its exception
+    through Python's iteration of the features, which leaves QGIS's Python
+    broken (the next statements fail, then QGIS crashes), so it is skipped."""
+    request = QgsFeatureRequest(request) if request is not None else QgsFeatureRequest()
+    if not isinstance(source, QgsProcessingFeatureSource) or \
+            request.flags() & QgsFeatureRequest.NoGeometry:
+        yield from source.getFeatures(request)
+        return
+    policy = (context.invalidGeometryCheck() if context is not None
+              else QgsFeatureRequest.GeometryAbortOnInvalid)
+    for feat in source.getFeatures(request,
+                                   QgsProcessingFeatureSource.FlagSkipGeometryValidityChecks):
+        g = feat.geometry()
+        if policy != QgsFeatureRequest.GeometryNoCheck and not g.isNull() and \
+                not g.isEmpty() and not g.isGeosValid():
+            if policy == QgsFeatureRequest.GeometrySkipInvalid:
+                continue
+            why = "; ".join(e.what() for e in g.validateGeometry(QgsGeometry.ValidatorGeos))
+            raise SurveyError(f"invalid geometry ({why or 'not valid'}): fix it, or let "
+                              "Processing skip or not check invalid features (its 'Invalid "
+                              "features filtering' setting)", name, feat.id())
+        yield feat
+
+
+def table_from_source(source, name, feedback=None, with_xy=False, transform=None, layer=None,
+                      context=None):
     """A core RawTable from a feature source; row numbers are the feature ids
     (for a CSV opened with the delimited-text provider: its line numbers, as
     in the CLI's messages).  With ``with_xy`` also returns the point
@@ -75,7 +105,7 @@ def table_from_source(source, name, feedback=None, with_xy=False, transform=None
     if not with_xy:
         request.setFlags(QgsFeatureRequest.NoGeometry)
     rows, fids, xs, ys = [], [], [], []
-    for i, feat in enumerate(source.getFeatures(request)):
+    for i, feat in enumerate(source_features(source, request, name, context)):
         if i % CHUNK == 0 and feedback is not None and feedback.isCanceled():
             raise Canceled()
         rows.append(feat.attributes())
@@ -269,13 +299,13 @@ def field_floats(source, names, feedback=None, transform=None, name="layer"):
 
 
 def line_ends(source, id_field=None, transform=None, with_z=False, first_only=False,
-              feedback=None):
+              feedback=None, context=None):
     """[(id, first vertex, last vertex)] of the (multi)line features of ``source``
     with two or more vertices, transformed with ``transform``; vertices as
     (x, y) or, ``with_z``, (x, y, z) (0 without Z).  ``id``: the ``id_field``
     value as text, else the feature id.  ``first_only``: stop at the first line."""
     out = []
-    for feat in source.getFeatures():
+    for feat in source_features(source, name=source_name(source, "lines"), context=context):
         if feedback is not None and feedback.isCanceled():
             raise Canceled()
         g = QgsGeometry(feat.geometry())
@@ -295,13 +325,13 @@ def line_ends(source, id_field=None, transform=None, with_z=False, first_only=Fa
     return out
 
 
-def features_table(source, name, feedback=None, transform=None):
+def features_table(source, name, feedback=None, transform=None, context=None):
     """(features, RawTable of their attributes, E, N of their points) of a point
     or table source, read feature by feature (the features are kept: their
     attributes go to the outputs); E, N NaN where a feature has no geometry,
     a line or polygon's centroid otherwise."""
     feats, E, N = [], [], []
-    for i, feat in enumerate(source.getFeatures()):
+    for i, feat in enumerate(source_features(source, name=name, context=context)):
         if i % CHUNK == 0 and feedback is not None and feedback.isCanceled():
             raise Canceled()
         g = QgsGeometry(feat.geometry())

@@ -39,7 +39,7 @@ def benchmark_table(alg, parameters, key, context, src, name, feedback):
     if {"E_m", "N_m"} <= present:
         return table_from_source(src, name, feedback,
                                  layer=bulk_layer(alg, parameters, key, context))
-    bt, E, N = table_from_source(src, name, feedback, with_xy=True)
+    bt, E, N = table_from_source(src, name, feedback, with_xy=True, context=context)
     missing = [h for h in ("E_m", "N_m") if not bt.has(h)]
     if not missing:
         return bt

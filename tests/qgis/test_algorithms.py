@@ -11,6 +11,7 @@ import pytest
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
+    QgsFeatureRequest,
     QgsGeometry,
     QgsPointXY,
     QgsProcessingContext,
@@ -287,6 +288,36 @@ def test_accuracy_planning_equals_the_core(run_algorithm):
     refs = plan.plan_controls(190.0, S, O, E, N, H, grid_scale=k, instrument_height_m=1.5,
                               sigma_parallax_mm=0.005, n_plates=8)
     assert np.allclose(ctl["max_mp_dX_mm"], refs["max_mp_dX_mm"], atol=1e-9, rtol=0)
+
+
+def _zero_length_line():
+    line = memory_table("planned", ["id"], [["A9"]], "LineStringZ", "EPSG:32635")
+    line.startEditing()
+    fid = next(line.getFeatures()).id()
+    line.changeGeometry(fid, QgsGeometry.fromWkt(
+        "LineStringZ (351240 5421830 612.4, 351240 5421830 612.4)"))
+    line.commitChanges()
+    return line
+
+
+def test_an_invalid_geometry_is_one_line_and_python_goes_on(run_algorithm):
+    """A zero-length planned alignment (an invalid geometry): the layer and the
+    feature in one line, as often as it is run; QGIS's own check (which left
+    QGIS's Python broken, then crashed it) is not used.  Processing's setting
+    to skip invalid features is followed."""
+    params = {"INPUT": _zero_length_line(), "STEP": 50.0, "OUTPUT": "TEMPORARY_OUTPUT",
+              "CONTROLS": "TEMPORARY_OUTPUT"}
+    for _ in range(3):
+        with pytest.raises(QgsProcessingException) as e:
+            run_algorithm("accuracyplanning", dict(params))
+        assert str(e.value).startswith("planned, row 1: invalid geometry ("), str(e.value)
+        assert "\n" not in str(e.value)
+        assert [n * 2 for n in range(3)] == [0, 2, 4]     # Python still runs
+        memory_table("again", ["id"], [["A1"]])
+    context = QgsProcessingContext()
+    context.setInvalidGeometryCheck(QgsFeatureRequest.GeometrySkipInvalid)
+    with pytest.raises(QgsProcessingException, match="^planned: no line with two or more"):
+        run_algorithm("accuracyplanning", dict(params), context=context)
 
 
 # ---- bad input: the CLI's one-line messages --------------------------------
