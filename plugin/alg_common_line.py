@@ -150,6 +150,10 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
             if p is None:
                 raise QgsProcessingException(f"benchmark '{want}' in {name} has no point")
             pts.append((p.x(), p.y()))
+        if pts[0] == pts[1]:     # no direction (the core's rule for a profile's common_line)
+            raise QgsProcessingException(str(SurveyError(
+                "the common line must run between two benchmarks at different points", name,
+                None, f_id)))
         return _azimuth(*pts)
 
     def _crs(self, parameters, context, src):
@@ -164,10 +168,12 @@ before the azimuths are taken. Rows whose alignment is unknown get NULL.</p>
                 self.parameterAsString(parameters, self.COMMON_TO, context).strip()):
             raise QgsProcessingException(
                 "give the common line: a line layer or two benchmark ids (from, to)")
-        crs = src.sourceCrs()
-        if not crs.isValid():
-            crs = (common or lines).sourceCrs() if (common or lines) else crs
-        check_projected_metres(crs, "the shifts layer")
+        crs, origin = src.sourceCrs(), src
+        if not crs.isValid() and (common or lines):
+            origin = common or lines
+            crs = origin.sourceCrs()
+        check_projected_metres(crs, "the shifts layer",
+                               where=(source_name(origin, "shifts"), None, None))
         return crs
 
     def _process(self, parameters, context, feedback):

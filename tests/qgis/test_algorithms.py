@@ -165,6 +165,21 @@ def test_common_line_equals_the_core(run_algorithm, shifts):
                     assert abs(v - r) <= (TOL if i < 2 else 1e-6), (bid, name, v, r)
 
 
+def test_common_line_between_one_benchmark_or_in_degrees_is_refused(run_algorithm, shifts):
+    out = shifts[0]
+    params = {"INPUT": out["OUTPUT"], "OUTPUT": "TEMPORARY_OUTPUT",
+              "ALIGNMENT_LINES": out["ALIGNMENTS"], "COMMON_FROM": "R1", "COMMON_TO": "R1"}
+    with pytest.raises(QgsProcessingException) as e:      # was: azimuth 0, silently
+        run_algorithm("commonline", params)
+    assert str(e.value) == ("Benchmark shifts, column id: the common line must run between two "
+                            "benchmarks at different points"), str(e.value)
+    geo = memory_table("shifts in degrees", ["id", "alignment", "dX_mm", "d_along_mm"],
+                       [["R2", "A1", 1.0, 2.0]], "Point", "EPSG:4326",
+                       {"dX_mm": QVariant.Double, "d_along_mm": QVariant.Double})
+    with pytest.raises(QgsProcessingException, match="^shifts in degrees: CRS 'EPSG:4326'"):
+        run_algorithm("commonline", dict(params, INPUT=geo, COMMON_TO="R12"))
+
+
 def test_displacement_vectors_equal_the_core(run_algorithm, shifts):
     out, res, _ = shifts
     L = core("outputs.layers")
