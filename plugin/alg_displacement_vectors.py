@@ -26,6 +26,13 @@ from .tools.reading import check_fields, features_table, source_name
 MODES = ("map components dE, dN (grid mm)", "alignment components across, along + azimuth")
 
 
+
+def _not_negative(table, field, values, what):
+    """The core's message for a negative standard error (or variance), at its row."""
+    bad = np.flatnonzero(values < 0)
+    if bad.size:
+        raise table.error(f"{what} cannot be negative", bad[0], field)
+
 class DisplacementVectorsAlgorithm(ProfileShiftAlgorithm):
     INPUT = "INPUT"
     MODE = "MODE"
@@ -167,9 +174,13 @@ for the 1-sigma ellipse), as the ellipses layer of "Benchmark shifts".</p>
             dE, dN, _ = frames.shift_alignment2map(dX, dY, np.zeros(len(table)), az, k)
         keys = (self.FIELD_COV_EE, self.FIELD_COV_EN, self.FIELD_COV_NN)
         if all(f[k] and table.has(f[k]) for k in keys):
-            return dE, dN, [table.floats(f[k], allow_empty=True) for k in keys]
+            cov = [table.floats(f[k], allow_empty=True) for k in keys]
+            _not_negative(table, f[keys[0]], cov[0], "a variance")
+            _not_negative(table, f[keys[2]], cov[2], "a variance")
+            return dE, dN, cov
         if f[self.FIELD_M_PLAN] and table.has(f[self.FIELD_M_PLAN]):
             m = table.floats(f[self.FIELD_M_PLAN], allow_empty=True)
+            _not_negative(table, f[self.FIELD_M_PLAN], m, "a standard error")
             return dE, dN, [m ** 2, np.zeros_like(m), m ** 2]
         return dE, dN, None
 

@@ -270,6 +270,32 @@ def test_displacement_vectors_geodetic_only_and_reprojected(run_algorithm):
         assert abs(feat["semi_major_mm"] - m) < 1e-12 and abs(feat["semi_minor_mm"] - m) < 1e-12
 
 
+def _points(header, rows):
+    layer = memory_table("points", header, rows, "Point", "EPSG:32635",
+                         {k: QVariant.Double for k in header[1:]})
+    layer.startEditing()
+    for i, feat in enumerate(layer.getFeatures()):
+        layer.changeGeometry(feat.id(), QgsGeometry.fromPointXY(QgsPointXY(351200.0 + i,
+                                                                          5421800.0)))
+    layer.commitChanges()
+    return layer, [f.id() for f in layer.getFeatures()][1]
+
+
+def test_displacement_vectors_refuse_a_negative_standard_error(run_algorithm):
+    params = {"VECTORS": "TEMPORARY_OUTPUT", "ELLIPSES": "TEMPORARY_OUTPUT"}
+    layer, fid = _points(["id", "dE_mm", "dN_mm", "m_plan_mm"],
+                         [["R1", 1.0, 2.0, 0.5], ["R2", 3.0, -1.0, -0.5]])
+    with pytest.raises(QgsProcessingException) as e:      # was: drawn as if positive
+        run_algorithm("displacementvectors", dict(params, INPUT=layer, FIELD_M_PLAN="m_plan_mm"))
+    assert str(e.value) == "points, row %d, column m_plan_mm: a standard error cannot be " \
+                           "negative" % fid
+    layer, fid = _points(["id", "dE_mm", "dN_mm", "cov_EE_mm2", "cov_EN_mm2", "cov_NN_mm2"],
+                         [["R1", 1.0, 2.0, 0.25, 0.0, 0.25], ["R2", 3.0, -1.0, 0.25, 0.0, -0.25]])
+    with pytest.raises(QgsProcessingException) as e:
+        run_algorithm("displacementvectors", dict(params, INPUT=layer))
+    assert str(e.value) == "points, row %d, column cov_NN_mm2: a variance cannot be negative" % fid
+
+
 def test_accuracy_planning_equals_the_core(run_algorithm):
     c = core()
     plan = core("method.accuracy_plan")
