@@ -339,3 +339,49 @@ def test_the_plate_format_sets_the_bound(survey, capsys):
               "focal_length_mm = 190.0\nplate_format_mm = [150, 130]")
     run_bad(survey, capsys, "parallaxes.csv", "row 41", "column x_mm", "80 mm",
             "150 x 130 mm plate")
+
+
+# ---------------------------------------------------------------------------
+# TOML values of the wrong type or not finite, and sections of the wrong shape
+
+@pytest.mark.parametrize("old,new,expect", [
+    ("focal_length_mm = 190.0", "focal_length_mm = inf", ("line 10", "camera[0].focal_length_mm",
+                                                          "got inf")),
+    ("focal_length_mm = 190.0", "focal_length_mm = 1e309", ("camera[0].focal_length_mm",
+                                                            "1 to 5000 mm")),
+    ("focal_length_mm = 190.0", "focal_length_mm = 1e-300", ("camera[0].focal_length_mm",)),
+    ("pass_tolerance_mm = 0.015", "pass_tolerance_mm = inf",
+     ("options[0].pass_tolerance_mm", "finite")),
+    ('name = "Example landslide, profile line P1"', 'name = ["P1"]',
+     ("line 2", "key name", "expected a string")),
+    ('name = "Example landslide, profile line P1"', "name = 1.0", ("key name", "got 1.0")),
+    ('[[alignment]]', '[[profile]]\nid = "P1"\n\n[[alignment]]',
+     ("line 17", "profile[1].id", "duplicate profile id 'P1'")),
+])
+def test_toml_values_refused(survey, capsys, old, new, expect):
+    edit_toml(survey / "survey.toml", old, new)
+    run_bad(survey, capsys, "survey.toml", *expect)
+
+
+@pytest.mark.parametrize("line,section,expect", [
+    ("alignment = [1, 2]", None, ("line 1", "alignment[0]", "[[alignment]] table")),
+    ("profile = ['P1']", '[[profile]]\nid = "P1"\ncommon_line = ["R1", "R12"]',
+     ("line 1", "profile[0]", "[[profile]] table")),
+    ("options = 1", '[options]\npass_tolerance_mm = 0.015\nmethod = "rigorous"',
+     ("line 1", "key options", "section [options]")),
+])
+def test_toml_sections_of_the_wrong_shape(survey, capsys, line, section, expect):
+    p = survey / "survey.toml"
+    text = p.read_text()
+    if section is None:             # the [[alignment]] tables replaced by the line
+        text = text.split("[[alignment]]")[0] + "[tables]" + text.split("[tables]")[1]
+    else:
+        text = text.replace(section, "")
+    p.write_text(line + "\n" + text)
+    run_bad(survey, capsys, "survey.toml", *expect)
+
+
+def test_toml_with_a_byte_order_mark_is_read(survey, capsys):
+    p = survey / "survey.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    assert main(["check", str(p)]) == 0, capsys.readouterr().err

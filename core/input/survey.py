@@ -22,6 +22,7 @@ one in the order of the checks below (tables in the order benchmarks,
 profiles, alignments, geodetic, taping, parallaxes; rows in table order).
 """
 
+import math
 import os
 
 import numpy as np
@@ -36,6 +37,9 @@ __all__ = ["read_survey", "build_survey", "NUMBER_COLUMNS"]
 #: Default ``[camera] plate_format_mm``: width (across, x) and height (up, z) of the
 #: plate, mm -- the 13 x 18 cm plate of the Zeiss Photheo 19/1318, landscape.
 PLATE_FORMAT_MM = (180.0, 130.0)
+#: Principal distances accepted as ``[camera] focal_length_mm`` (a geodetic-only survey
+#: may give 1.0); beyond them, or not finite, the value can only be a typing error.
+FOCAL_LENGTH_MM = (1.0, 5000.0)
 #: Room beyond the plate's edge for the comparator's zero and the aiming of the camera.
 PLATE_MARGIN_MM = 5.0
 #: Coordinates beyond this (m) fit no projected CRS in metres.
@@ -172,7 +176,10 @@ def _survey_head(meta, data, source):
     if fmt not in FORMATS:
         raise meta.error(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}",
                          "format")
-    name = str(data.get("name", "") or os.path.basename(source))
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise meta.error(f"expected a string, got {name!r}", "name")
+    name = name or os.path.basename(source)
     crs = get_value(meta, data, "crs", str)
     epochs_d = data.get("epochs")
     if not isinstance(epochs_d, dict):
@@ -186,13 +193,16 @@ def _survey_head(meta, data, source):
     if not isinstance(cam, dict):
         raise meta.error("missing section [camera] with focal_length_mm", None, label="camera")
     f = get_value(meta, cam, "focal_length_mm", float, "camera")
-    if not f > 0:
-        raise meta.error(f"focal_length_mm must be positive, got {f}", "focal_length_mm",
-                         "camera")
+    if not FOCAL_LENGTH_MM[0] <= f <= FOCAL_LENGTH_MM[1]:
+        raise meta.error(f"focal_length_mm must be a principal distance of "
+                         f"{FOCAL_LENGTH_MM[0]:g} to {FOCAL_LENGTH_MM[1]:g} mm, got {f}",
+                         "focal_length_mm", "camera")
     opts = data.get("options", {}) or {}
+    if not isinstance(opts, dict):
+        raise meta.error(f"expected a section [options] of keys, got {opts!r}", "options")
     tol = get_value(meta, opts, "pass_tolerance_mm", float, "options", default=0.015)
-    if not tol > 0:
-        raise meta.error(f"pass_tolerance_mm must be positive, got {tol}",
+    if not 0 < tol < math.inf:
+        raise meta.error(f"pass_tolerance_mm must be a positive finite number, got {tol}",
                          "pass_tolerance_mm", "options")
     method = opts.get("method", "rigorous")
     if method not in METHODS:
@@ -269,6 +279,8 @@ def _profiles(meta, data, bm, bindex, bt):
     profiles = []
     for j, p in enumerate(prof_list):
         pid = get_value(meta, p, "id", str, "profile", j)
+        if any(q.id == pid for q in profiles):
+            raise meta.error(f"duplicate profile id '{pid}'", "id", "profile", j)
         if pid not in members:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
                              f"{bt.name}", "id", "profile", j)

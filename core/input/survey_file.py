@@ -73,6 +73,12 @@ class Meta:
 
 
 def get_value(meta, d, key, kind, section=None, index=0, default=None, required=True):
+    if not isinstance(d, dict):     # e.g. ``alignment = [1, 2]`` for [[alignment]] tables
+        line = meta.text.line_of(None, section, index) if meta.text and section else None
+        if line is None and meta.text and section:
+            line = meta.text.line_of(section)          # ``section = [...]`` on one line
+        raise SurveyError(f"expected a [[{section}]] table of keys, got {d!r}", meta.name,
+                          line, f"{section}[{index}]" if section else None)
     if key not in d:
         if required and default is None:
             raise meta.error(f"missing key '{key}'", key if not section else None,
@@ -113,6 +119,8 @@ def load_toml(path):
         raise SurveyError("expected a survey .toml file, got a folder", path) from None
     try:
         text = raw.decode("utf-8")
+        if text.startswith("\ufeff"):      # a byte-order mark (Windows editors): as the CSVs
+            text = text[1:]
         data = plain_toml(text)
         return (tomllib.loads(text) if data is None else data), text
     except UnicodeDecodeError as e:
