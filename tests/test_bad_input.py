@@ -385,3 +385,34 @@ def test_toml_with_a_byte_order_mark_is_read(survey, capsys):
     p = survey / "survey.toml"
     p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
     assert main(["check", str(p)]) == 0, capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------
+# CSV text that reads as something else than it says
+
+def _bytes(path, fn):
+    path.write_bytes(fn(path.read_bytes()))
+
+
+@pytest.mark.parametrize("table,damage,expect", [
+    ("geodetic.csv", lambda b: b.replace(b"R7", b'"R7', 1),
+     ("geodetic.csv", "row 4", "quote opened here is never closed")),
+    ("benchmarks.csv", lambda b: b.replace(b"R7", b'"R7', 1),
+     ("benchmarks.csv", "row 8", "never closed")),
+    ("taping.csv", lambda b: b.replace(b",", b";"),
+     ("taping.csv", "row 1", "comma-separated", "';'")),
+    ("parallaxes.csv", lambda b: b.replace(b"\n", b",id\n", 1).replace(b"\n", b",X\n")
+     .replace(b",id,X\n", b",id\n", 1), ("parallaxes.csv", "row 1", "column id", "twice")),
+    ("parallaxes.csv", lambda b: b.replace(b"A1,1,R7,F,-0.001", b"A1,99999999999999999999,R7,F,"
+                                           b"-0.001", 1),
+     ("parallaxes.csv", "row 2", "column plate", "whole number")),
+])
+def test_csv_text_refused_where_it_is(survey, capsys, table, damage, expect):
+    _bytes(survey / table, damage)
+    run_bad(survey, capsys, *expect)
+
+
+def test_a_cell_with_line_breaks_is_quoted_on_one_line(survey, capsys):
+    edit_toml(survey / "survey.toml", 'target = "R7"', 'target = "R7\\nR8"')
+    err = run_bad(survey, capsys, "survey.toml", "alignment[0].target")
+    assert "'R7\\nR8'" in err

@@ -46,4 +46,11 @@ class SurveyError(Exception):
             where.append(("key " if str(self.file or "").endswith(".toml") else "column ")
                          + str(self.column))
         head = ", ".join(where)
-        return f"{head}: {self.message}" if head else self.message
+        text = f"{head}: {self.message}" if head else self.message
+        return text.translate(_ONE_LINE)      # a cell or key quoted with its line breaks
+
+
+#: Line breaks (and the other C0 controls but tab) as their escapes: the message is one
+#: line whatever text of the input it quotes.
+_ONE_LINE = {c: repr(chr(c))[1:-1] for c in (*range(0, 9), *range(10, 32), 0x7f, 0x85,
+                                               0x2028, 0x2029)}

@@ -383,7 +383,7 @@ class RawTable:
 
     def ints(self, column):
         x = self.floats(column)
-        bad = np.flatnonzero(x != np.round(x))
+        bad = np.flatnonzero((x != np.round(x)) | (np.abs(x) > 2.0 ** 53))   # int64-safe
         if bad.size:
             raise self.error(f"expected a whole number, got {self.raw(column)[bad[0]]!r}",
                              bad[0], column)
@@ -469,20 +469,27 @@ def read_csv_table(path, name=None, numbers=()):
         table = _read_fast(path, name, set(numbers))
     except (OSError, ValueError, UnicodeError, csv.Error):
         table = None
-    return table if table is not None else _read_careful(path, name)
+    table = table if table is not None else _read_careful(path, name)
+    _check_header(table.header, name)
+    return table
 
 
 def _read_careful(path, name):
     """The careful reader: the csv module, cell by cell, with its messages."""
+    start = 1                 # the line where the record being read starts
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
+            reader = csv.reader(fh, strict=True)     # strict: an unclosed quote is an error
             try:
                 header = next(reader)
             except StopIteration:
                 raise SurveyError("the table is empty: expected a header row", name, 1) from None
             rows, numbers = [], []
-            for row in reader:
+            while True:
+                start = reader.line_num + 1
+                row = next(reader, None)
+                if row is None:
+                    break
                 if not row or all(not c.strip() for c in row):
                     continue
                 if len(row) > len(header):
@@ -495,8 +502,24 @@ def _read_careful(path, name):
     except UnicodeDecodeError as e:
         raise SurveyError(f"not UTF-8 text ({e.reason})", name) from None
     except csv.Error as e:
-        raise SurveyError(f"malformed CSV ({e})", name) from None
+        what = ("a quote opened here is never closed" if "end of data" in str(e)
+                else f"malformed CSV ({e})")
+        raise SurveyError(what, name, start) from None
     return RawTable(name, header, rows, numbers)
+
+
+def _check_header(header, name):
+    """A header naming a column twice, or not comma-separated, is refused: the
+    last column of a name would hide the first, and a ';' file has one column."""
+    if len(header) == 1 and (";" in header[0] or "\t" in header[0]):
+        sep = "';'" if ";" in header[0] else "a tab"
+        raise SurveyError(f"expected comma-separated columns, the header is separated by "
+                          f"{sep}: {header[0]!r}", name, 1)
+    seen = set()
+    for h in (h.strip() for h in header):
+        if h and h in seen:
+            raise SurveyError(f"column '{h}' appears twice in the header", name, 1, h)
+        seen.add(h)
 
 
 # ---- the fast route ------------------------------------------------------------------
