@@ -416,3 +416,12 @@ def test_a_cell_with_line_breaks_is_quoted_on_one_line(survey, capsys):
     edit_toml(survey / "survey.toml", 'target = "R7"', 'target = "R7\\nR8"')
     err = run_bad(survey, capsys, "survey.toml", "alignment[0].target")
     assert "'R7\\nR8'" in err
+
+
+def test_an_option_that_does_not_parse_is_one_line(survey, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["run", str(survey / "survey.toml"), "-o", str(survey.parent / "out"),
+              "--alpha", "x"])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and len(err.splitlines()) == 1, err
+    assert "--alpha" in err and "'x'" in err

@@ -15,9 +15,17 @@ from ..input.errors import SurveyError
 __all__ = ["main"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """An option that does not parse is bad input too: one line and exit status 2
+    (argparse prints the usage before it; ``-h`` still shows it)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
+
 def _parser():
     from .. import __version__
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="profileshift",
         description="Displacements of landslide profile-line benchmarks from phototheodolite "
                     "pseudo-parallaxes, taped distances and geodetic shifts.")
