@@ -466,3 +466,33 @@ def test_measure_survey_checks_its_options(bad):
     from profileshift.measurement.measure import MeasureOptions, measure_survey
     with pytest.raises(SurveyError, match=f"^{list(bad)[0]}: expected"):
         measure_survey(read_survey(demo_images_path()), MeasureOptions(**bad))
+
+
+@pytest.mark.parametrize("column,value,expect", [
+    ("pixel_mm", "1e-300", "a pixel size of 0.0001 to 10 mm"),
+    ("pixel_mm", "1e300", "a pixel size of 0.0001 to 10 mm"),
+    ("x0_px", "1e300", "at most 1000 mm"),
+    ("z0_px", "-1e300", "at most 1000 mm"),
+])
+def test_an_absurd_image_scale_is_refused_in_images_csv(tmp_path, capsys, column, value,
+                                                        expect):
+    """A typing error in the pixel size or the principal point: named there (it was a
+    ZeroDivisionError in the matching), for measure and for run alike."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    t = d / "images.csv"
+    rows = t.read_text().splitlines()
+    head = rows[0].split(",")
+    cells = rows[2].split(",")
+    cells[head.index(column)] = value
+    rows[2] = ",".join(cells)
+    t.write_text("\n".join(rows) + "\n")
+    for argv in (["measure", str(d / "survey.toml"), "-o", str(tmp_path / "p.csv")],
+                 ["run", str(d / "survey.toml"), "-o", str(tmp_path / "out"), "--format",
+                  "csv"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        assert f"images.csv, row 3, column {column}: " in err and expect in err, err
+    assert not (tmp_path / "p.csv").exists() and not (tmp_path / "out").exists()

@@ -147,8 +147,7 @@ def _image_rows(it, base, fid):
                     raise it.error(f"expected a number (or fiducial marks for "
                                    f"'{files[i]}' in the fiducials table), found an empty cell",
                                    i, col)
-            if not px[i] > 0:
-                raise it.error(f"the pixel size must be positive, got {px[i]}", i, "pixel_mm")
+            _check_scale(it, i, px[i], x0[i], z0[i])
         p = os.path.normpath(os.path.join(base, files[i]))
         if not os.path.isfile(p):
             raise it.error(f"image file '{files[i]}' not found (looked in {base})", i, "file")
@@ -161,6 +160,26 @@ def _image_rows(it, base, fid):
                                   float(x0[i]), float(z0[i]), int(it.row_numbers[i]),
                                   fid.get(files[i]))
     return pairs
+
+
+#: Pixel sizes on the image plane accepted in images.csv, mm (a scan of 0.1 um to a
+#: coarse 10 mm); the principal point at most this far off the image's first pixel, mm.
+PIXEL_MM = (1e-4, 10.0)
+PRINCIPAL_POINT_MM = 1000.0
+
+
+def _check_scale(it, i, px, x0, z0):
+    """Row ``i``'s pixel size and principal point: plausible, or the typing error named."""
+    if not px > 0:
+        raise it.error(f"the pixel size must be positive, got {px}", i, "pixel_mm")
+    if not PIXEL_MM[0] <= px <= PIXEL_MM[1]:
+        raise it.error(f"expected a pixel size of {PIXEL_MM[0]:g} to {PIXEL_MM[1]:g} mm, "
+                       f"got {px}", i, "pixel_mm")
+    for col, v in (("x0_px", x0), ("z0_px", z0)):
+        if not abs(v) * px <= PRINCIPAL_POINT_MM:
+            raise it.error(f"the principal point {v} px is {abs(v) * px:.6g} mm from the "
+                           f"image's first pixel: expected at most {PRINCIPAL_POINT_MM:g} mm",
+                           i, col)
 
 
 def _check_pairs(it, pairs):
