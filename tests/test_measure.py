@@ -496,3 +496,45 @@ def test_an_absurd_image_scale_is_refused_in_images_csv(tmp_path, capsys, column
         assert len(err.splitlines()) == 1, err
         assert f"images.csv, row 3, column {column}: " in err and expect in err, err
     assert not (tmp_path / "p.csv").exists() and not (tmp_path / "out").exists()
+
+
+def _demo_fiducials(d, damage):
+    """demo_images with eight exact fiducial marks per image in place of its pixel
+    scale, one cell then damaged by ``damage(rows)``."""
+    t = d / "images.csv"
+    lines = t.read_text().splitlines()
+    fid = [["file", "mark", "x_mm", "z_mm", "col_px", "row_px"]]
+    for line in lines[1:]:
+        r = line.split(",")
+        px, x0, z0 = float(r[4]), float(r[5]), float(r[6])
+        for k, (x, z) in enumerate([(-20, 10), (0, 11), (20, 10), (21, 0), (20, -10),
+                                    (0, -11), (-20, -10), (-21, 0)]):
+            fid.append([r[3], str(k + 1), str(x), str(z), str(x / px + x0), str(z0 - z / px)])
+    damage(fid)
+    (d / "fiducials.csv").write_text("\n".join(",".join(r) for r in fid) + "\n")
+    t.write_text("\n".join([lines[0]] + [",".join(l.split(",")[:4] + [""] * 3)
+                                         for l in lines[1:]]) + "\n")
+    s = d / "survey.toml"
+    s.write_text(s.read_text().replace('images = "images.csv"',
+                                       'images = "images.csv"\nfiducials = "fiducials.csv"'))
+
+
+@pytest.mark.parametrize("damage,expect", [
+    (lambda f: [r.__setitem__(slice(2, 4), ["1", "1"]) for r in f[1:]],
+     "fiducials.csv, row 2, column x_mm: the calibrated fiducial marks"),
+    (lambda f: f[3].__setitem__(2, "1e300"), "fiducials.csv, row 4, column x_mm: expected at "
+                                             "most 1000 mm"),
+    (lambda f: f[3].__setitem__(4, "1e300"), "fiducials.csv, row 4, column col_px: expected at "
+                                             "most 1e+07 px"),
+])
+def test_fiducials_that_fix_no_frame_are_named(tmp_path, capsys, damage, expect):
+    """Calibrated marks all at one point were a LinAlgError traceback; a mark 1e300 away
+    a 300-digit residual or 'on a line'."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    _demo_fiducials(d, damage)
+    assert main(["measure", str(d / "survey.toml"), "-o", str(tmp_path / "p.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expect in err, err
+    assert not (tmp_path / "p.csv").exists()

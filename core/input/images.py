@@ -166,6 +166,8 @@ def _image_rows(it, base, fid):
 #: coarse 10 mm); the principal point at most this far off the image's first pixel, mm.
 PIXEL_MM = (1e-4, 10.0)
 PRINCIPAL_POINT_MM = 1000.0
+#: A fiducial mark's pixel position at most this far from the first pixel (any scan).
+PIXEL_POSITION = 1e7
 
 
 def _check_scale(it, i, px, x0, z0):
@@ -206,6 +208,14 @@ def _fiducials(ft, it):
         if f not in known:
             raise ft.error(f"image '{f}' is not in {it.name}", i, "file")
         order.setdefault(f, []).append(i)
+    for c, v, bound, what in (("x_mm", x, PRINCIPAL_POINT_MM, "mm from the principal point"),
+                              ("z_mm", z, PRINCIPAL_POINT_MM, "mm from the principal point"),
+                              ("col_px", col, PIXEL_POSITION, "px from the first pixel"),
+                              ("row_px", row, PIXEL_POSITION, "px from the first pixel")):
+        far = np.flatnonzero(~(np.abs(v) <= bound))
+        if far.size:
+            raise ft.error(f"expected at most {bound:g} {what}, got {v[far[0]]}",
+                           int(far[0]), c)
     for f, idx in order.items():
         idx = np.asarray(idx)
         m = marks[idx].tolist()

@@ -114,11 +114,12 @@ def frame_of(image, transform="affine", tolerance_mm=0.025):
         raise SurveyError(f"'{image.file}' has {n} fiducial mark(s): the {transform} "
                           f"transformation needs at least {need}", table, int(rows[0]), "mark")
     col, row, x, z = fid["col"], fid["row"], fid["x_mm"], fid["z_mm"]
-    P = np.column_stack([col - col.mean(), row - row.mean()])
-    sv = np.linalg.svd(P, compute_uv=False)
-    if sv[-1] < 1e-6 * max(sv[0], 1e-12):
-        raise SurveyError(f"the fiducial marks of '{image.file}' lie on a line: they cannot "
-                          "fix a transformation", table, int(rows[0]), "col_px")
+    for a, b, column, what in ((col, row, "col_px", ""), (x, z, "x_mm", "calibrated ")):
+        P = np.column_stack([a - a.mean(), b - b.mean()])
+        sv = np.linalg.svd(P, compute_uv=False)
+        if sv[-1] < 1e-6 * max(sv[0], 1e-12):
+            raise SurveyError(f"the {what}fiducial marks of '{image.file}' lie on a line: "
+                              "they cannot fix a transformation", table, int(rows[0]), column)
     H = _fit(transform, col, row, x, z)
     xf, zf = _apply(H, col, row)
     res = np.column_stack([xf - x, zf - z])
