@@ -205,7 +205,10 @@ def _epochs(meta, data):
     epochs.sort(key=lambda x: x[1])
     ids = [x[0] for x in epochs]
     dates = {x[0]: x[1] for x in epochs}
-    ref = str(data.get("reference_epoch", ids[0])).strip()
+    ref = data.get("reference_epoch", ids[0])
+    if isinstance(ref, bool) or not isinstance(ref, (str, int)):
+        raise meta.error(f"expected an epoch id (text), got {ref!r}", "reference_epoch")
+    ref = str(ref).strip()
     if ref not in dates:
         raise meta.error(f"reference_epoch '{ref}' is not an [[epoch]] id "
                          f"({', '.join(ids)})", "reference_epoch")
