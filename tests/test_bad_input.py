@@ -425,3 +425,17 @@ def test_an_option_that_does_not_parse_is_one_line(survey, capsys):
     err = capsys.readouterr().err.strip()
     assert e.value.code == 2 and len(err.splitlines()) == 1, err
     assert "--alpha" in err and "'x'" in err
+
+
+@pytest.mark.parametrize("name", ["fid", "geom", "ID"])
+def test_an_extra_column_named_as_a_field_is_left_out_with_a_warning(survey, capsys, name):
+    """An extra benchmarks column named like a result column but for case, or like the
+    GeoPackage's own fid and geometry: it was a pyogrio FieldError traceback."""
+    t = rows(survey / "benchmarks.csv")
+    write(survey / "benchmarks.csv", [t[0] + [name]] + [r + ["x"] for r in t[1:]])
+    out = survey.parent / "out"
+    assert main(["run", str(survey / "survey.toml"), "-o", str(out), "--no-pictures"]) == 0
+    said = capsys.readouterr().out
+    assert f"warning: benchmarks column '{name}' is not carried" in said
+    assert (out / "results.gpkg").stat().st_size > 0
+    assert name not in rows(out / "results.csv")[0]

@@ -114,11 +114,35 @@ class Results:
         meta = _meta(survey, geo, method, corrected, sigma_pointing, alpha, warnings)
         for j, extra in enumerate(alignment_meta or []):
             meta["alignments"][j].update(extra)
-        for name, col in bm.extra.items():
-            if name not in out:
-                out[name] = col
-        meta["extra_columns"] = [n for n in bm.extra if n in out]
+        meta["extra_columns"] = _carry_extra_columns(out, bm.extra, meta["warnings"])
         return cls(out, meta, plates)
+
+
+#: Field names a GeoPackage layer keeps for itself (its feature id and geometry).
+RESERVED_FIELDS = ("fid", "geom")
+
+
+def _carry_extra_columns(out, extra, warnings):
+    """The survey's extra benchmark columns into the results ``out`` (FORMAT.md: carried
+    to the outputs): the names carried.  A name that is a result column's is left out,
+    and, with a warning, one that is a result column's or a reserved field's but for
+    case (a GeoPackage, a shapefile cannot hold both: it was a traceback)."""
+    taken = {n.lower(): n for n in out}
+    taken.update((r, r) for r in RESERVED_FIELDS)
+    carried = []
+    for name, col in extra.items():
+        if name in out:
+            continue
+        other = taken.get(name.lower())
+        if other is not None:
+            warnings.append(f"benchmarks column '{name}' is not carried to the outputs: "
+                            f"'{other}' is a field of the results already (names differing "
+                            "only in case are one field in a GeoPackage); rename it")
+            continue
+        out[name] = col
+        taken[name.lower()] = name
+        carried.append(name)
+    return carried
 
 
 def _empty(n):
