@@ -350,6 +350,10 @@ def test_the_plate_format_sets_the_bound(survey, capsys):
     ("focal_length_mm = 190.0", "focal_length_mm = 1e309", ("camera[0].focal_length_mm",
                                                             "1 to 5000 mm")),
     ("focal_length_mm = 190.0", "focal_length_mm = 1e-300", ("camera[0].focal_length_mm",)),
+    ("instrument_height_m = 1.45", "instrument_height_m = 1" + "0" * 400,   # OverflowError
+     ("line 22", "alignment[0].instrument_height_m", "got inf")),
+    ("pass_tolerance_mm = 0.015", "pass_tolerance_mm = -1" + "0" * 400,
+     ("options[0].pass_tolerance_mm", "got -inf")),
     ("pass_tolerance_mm = 0.015", "pass_tolerance_mm = inf",
      ("options[0].pass_tolerance_mm", "finite")),
     ('name = "Example landslide, profile line P1"', 'name = ["P1"]',

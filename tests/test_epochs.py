@@ -264,6 +264,9 @@ def test_version1_file_reads_as_two_epochs(tmp_path):
      "key epoch[2].date: expected an ISO date"),
     (lambda t: t.replace("{ E1 = 0.0 }", "{ E7 = 0.0 }"),
      "key alignment[0].instrument_height_change_mm: unknown epoch 'E7'"),
+    (lambda t: t.replace("{ E1 = 0.0 }", "{ E1 = 1" + "0" * 400 + " }"),  # OverflowError
+     "key alignment[0].instrument_height_change_mm: epoch E1 against E0: "
+     "instrument_height_change_mm inf"),
     (lambda t: t.replace('reference_epoch = "E0"', 'reference_epoch = ["E0"]'),
      "line 4, key reference_epoch: expected an epoch id (text), got ['E0']"),
 ])

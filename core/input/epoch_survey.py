@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import SurveyError
 from .survey import build_survey, read_survey, read_survey_file, read_tables
-from .survey_file import Meta, get_value
+from .survey_file import Meta, as_float, get_value
 from .tables import RawTable, TextCodes, factorize, first_rows, lookup_codes
 
 __all__ = ["FORMAT", "EpochSurvey", "Pair", "read_epoch_survey", "build_epoch_survey",
@@ -237,7 +237,7 @@ def _per_epoch_values(meta, data, ep):
                     raise meta.error(f"{key} must give a value per epoch, e.g. "
                                      f"{{ {later[0]} = 165.3 }} (current minus reference "
                                      "epoch)", key, "alignment", j)
-                v = {later[0]: float(v)}
+                v = {later[0]: as_float(v)}
             if not isinstance(v, dict):
                 raise meta.error(f"expected an inline table epoch id -> number, got {v!r}",
                                  key, "alignment", j)
@@ -252,7 +252,7 @@ def _per_epoch_values(meta, data, ep):
                 if eid == ref and x != 0:
                     raise meta.error(f"the change at the reference epoch '{ref}' must be 0",
                                      key, "alignment", j)
-                out[eid] = float(x)
+                out[eid] = as_float(x)
             vals[key] = out
         per_epoch.append(vals)
     return al_list, per_epoch

@@ -6,13 +6,14 @@ key alignment[0].target: ...``) and :func:`get_value` reads a typed key.
 """
 
 import datetime as _dt
+import math
 import os
 import re
 import sys
 
 from .errors import SurveyError
 
-__all__ = ["TomlText", "Meta", "get_value", "load_toml", "iso_date"]
+__all__ = ["TomlText", "Meta", "get_value", "as_float", "load_toml", "iso_date"]
 
 
 class TomlText:
@@ -89,7 +90,7 @@ def get_value(meta, d, key, kind, section=None, index=0, default=None, required=
     if kind is float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise meta.error(f"expected a number, got {v!r}", key, section, index)
-        return float(v)
+        return as_float(v)
     if kind is str:
         if not isinstance(v, str) or not v.strip():
             raise meta.error(f"expected a non-empty string, got {v!r}", key, section, index)
@@ -100,6 +101,16 @@ def get_value(meta, d, key, kind, section=None, index=0, default=None, required=
                              index)
         return [s.strip() for s in v]
     return v
+
+
+def as_float(v):
+    """A TOML number as a float: an integer beyond the float range (TOML integers are
+    unbounded here) as an infinity, as ``1e309`` reads, for the range checks to refuse
+    (``float()`` raises OverflowError)."""
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
 
 
 def load_toml(path):
