@@ -227,6 +227,11 @@ GOOD = "id,x1_mm,z1_mm,x2_mm,z2_mm\nA,4,1,1,1\nB,3,-1,1,-1\n"
     ("id,x1_mm,z1_mm,x2_mm,z2_mm\nA,4,1,1,1\nB,2,1,2,1\n", [], "row 3"),   # p = 0
     ("id,x1_mm,z1_mm,x2_mm,z2_mm\nA,1,1,4,1\n", [], "in front of the cameras"),
     ("id,x1_mm,z1_mm,x2_mm,z2_mm,p_mm\nA,4,1,1,1,2\n", [], "column p_mm"),
+    ("id,x1_mm,z1_mm,x2_mm,z2_mm\nA,1e300,1,1,1\n", [],       # overflow warnings before
+     "row 2, column x1_mm: 1e+300 mm is on no image"),
+    ("id,x1_mm,z1_mm,x2_mm,z2_mm,p_mm\nA,4,1,,1,-1e300\n", [], "row 2, column p_mm: "),
+    (GOOD, ["--base-m", "1e300"], "--base-m must be 0 to 100000 m"),      # was written
+    (GOOD, ["--focal-mm", "1e-300"], "--focal-mm must be 1 to 5000 mm"),
     (GOOD, ["--base-m", "0"], "--base-m must be a number > 0"),
     (GOOD, ["--focal-mm", "nan"], "--focal-mm"),
     (GOOD, ["--m-x", "-1"], "--m-x must be a number >= 0"),

@@ -176,6 +176,11 @@ def stereo_csv_text(columns, decimals=DECIMALS):
     return csv_text(list(columns), [np.asarray(v) for v in columns.values()], decimals)
 
 
+#: The longest base accepted, m (beyond it the value can only be a typing error: a base
+#: of 1e300 m overflowed the intersection).
+MAX_BASE_M = 1e5
+
+
 def _check_numbers(args):
     """SurveyError naming the first option that is not > 0 (base, focal lengths,
     tolerance), not >= 0 (precisions) or not finite (orientation, height)."""
@@ -184,6 +189,14 @@ def _check_numbers(args):
         v = getattr(args, k)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise SurveyError(f"--{k.replace('_', '-')} must be a number > 0, got {v!r}")
+    from ..input.survey import FOCAL_LENGTH_MM
+    for k, (lo, hi), unit in (("base_m", (0.0, MAX_BASE_M), "m"),
+                              ("focal_mm", FOCAL_LENGTH_MM, "mm"),
+                              ("focal2_mm", FOCAL_LENGTH_MM, "mm")):
+        v = getattr(args, k)
+        if v is not None and not lo <= v <= hi:
+            raise SurveyError(f"--{k.replace('_', '-')} must be {lo:g} to {hi:g} {unit}, "
+                              f"got {v!r}")
     for k in ("m_B", "m_f", "m_x", "m_z", "m_p", "m_alpha", "m_Fx", "m_Fz"):
         v = getattr(args, k)
         if v is not None and not (math.isfinite(v) and v >= 0):

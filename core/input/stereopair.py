@@ -168,6 +168,22 @@ def stereopair_table_from_raw(t, *, columns=None, base_m=None, f1_mm=None,
                           f"{x1[i] - x2[i]:.6g} by more than {p_tolerance_mm} mm",
                           i, c_p)
         x2 = np.where(np.isnan(x2), x1 - p, x2)
+    _on_an_image(t, [(c_x1, x1), (c_z1, z1)] + ([(c_p, p)] if has_p else [])
+                 + [(c_x2, x2), (c_z2, z2)])
     config = {"base_m": base_m, "f1_mm": f1_mm, "f2_mm": f2_mm, **orientation}
     return StereopairTable(list(ids), x1, z1, x2, z2, p, config, t.name,
                            np.asarray(t.row_numbers))
+
+
+#: Image coordinates (and parallaxes) beyond this, mm, are on no frame: typing errors
+#: (a 1e300 overflowed the intersection, with warnings before the message).
+IMAGE_LIMIT_MM = 1000.0
+
+
+def _on_an_image(t, columns):
+    for c, v in columns:
+        far = np.flatnonzero(np.abs(v) > IMAGE_LIMIT_MM)
+        if far.size:
+            raise t.error(f"{v[far[0]]:g} mm is on no image: expected image coordinates "
+                          f"within {IMAGE_LIMIT_MM:g} mm of the principal point",
+                          int(far[0]), c)
