@@ -290,6 +290,12 @@ IMPLAUSIBLE = [
      ("geodetic.csv", "row 4", "column m_H_mm", "standard error of 0")),
     ("a taping standard error of 0", lambda s: _cell(s / "taping.csv", 4, "m_along_mm", "0.0"),
      ("taping.csv", "row 5", "column m_along_mm", "standard error of 0")),
+    ("a geodetic standard error of 1e300 mm (overflowed)", lambda s: _cell(
+        s / "geodetic.csv", 3, "m_plan_mm", "1e300"),
+     ("geodetic.csv", "row 4", "column m_plan_mm", "standard error of 1e+300 mm")),
+    ("a taping standard error of 1e15 mm", lambda s: _cell(
+        s / "taping.csv", 4, "m_along_mm", "1e15"),
+     ("taping.csv", "row 5", "column m_along_mm", "beyond any plate")),
     ("a taped shift of 5 km", lambda s: _cell(s / "taping.csv", 2, "d_along_mm", "5e6"),
      ("taping.csv", "row 3", "column d_along_mm", "beyond any plate")),
     ("grid_scale 0", lambda s: edit_toml(s / "survey.toml", 'method = "rigorous"',

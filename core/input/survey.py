@@ -437,6 +437,8 @@ def _geodetic(meta, gt, alignments, bindex, bt, exact=False):
     _first_implausible(gt, [(c, np.abs(v) > SHIFT_LIMIT_MM, _too_far(v))
                             for c, v in (("dE_mm", geo.dE), ("dN_mm", geo.dN),
                                          ("dH_mm", geo.dH))]
+                       + [(c, v > SHIFT_LIMIT_MM, _error_too_large(v))
+                          for c, v in (("m_plan_mm", geo.m_plan), ("m_H_mm", geo.m_H))]
                        + ([] if exact else [(c, v == 0, _zero_error)
                                             for c, v in (("m_plan_mm", geo.m_plan),
                                                          ("m_H_mm", geo.m_H))]))
@@ -458,6 +460,11 @@ def _too_far(v):
                       "is beyond any plate: a typing error?")
 
 
+def _error_too_large(v):
+    return lambda i: (f"a standard error of {v[i]:g} mm ({v[i] / 1e6:g} km) is beyond any "
+                      "plate: a typing error?")
+
+
 def _zero_error(i):
     return ("a standard error of 0: no measurement is exact, and the significance test "
             "divides by it (expected the precision of the measurement, e.g. 0.5)")
@@ -476,7 +483,9 @@ def _taping(tt, bm, bindex, bt, ap, exact=False):
     if bad.size:
         raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
     _first_implausible(tt, [("d_along_mm", np.abs(tap.d_along) > SHIFT_LIMIT_MM,
-                             _too_far(tap.d_along))]
+                             _too_far(tap.d_along)),
+                            ("m_along_mm", tap.m_along > SHIFT_LIMIT_MM,
+                             _error_too_large(tap.m_along))]
                        + ([] if exact else [("m_along_mm", tap.m_along == 0, _zero_error)]))
     tapped = np.zeros(len(bm), dtype=bool)
     tapped[t_b] = True
