@@ -449,3 +449,9 @@ def test_an_extra_column_named_as_a_field_is_left_out_with_a_warning(survey, cap
     assert f"warning: benchmarks column '{name}' is not carried" in said
     assert (out / "results.gpkg").stat().st_size > 0
     assert name not in rows(out / "results.csv")[0]
+
+
+def test_a_table_that_is_a_folder_is_named_so(survey, capsys):
+    (survey / "taping.csv").unlink()
+    (survey / "taping.csv").mkdir()
+    run_bad(survey, capsys, "survey.toml", "tables[0].taping", "'taping.csv' is a folder")

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SurveyError
+from .files import not_a_file
 from .tables import RawTable, read_csv_table
 
 __all__ = ["ImageSet", "ImageRow", "read_image_tables", "EPOCHS", "FIDUCIAL_COLUMNS"]
@@ -103,7 +104,7 @@ def read_image_tables(meta, data, base, tables_d, tables):
     rel = get_value(meta, tables_d, "images", str, "tables")
     path = os.path.normpath(os.path.join(base, rel))
     if not os.path.isfile(path):
-        raise meta.error(f"table file '{rel}' not found (looked in {base})", "images", "tables")
+        raise meta.error(not_a_file("table file", rel, path, base), "images", "tables")
     it = read_csv_table(path, rel)
     paths = {"images": path}
     fid_name, fid = "", None
@@ -111,7 +112,7 @@ def read_image_tables(meta, data, base, tables_d, tables):
         frel = get_value(meta, tables_d, "fiducials", str, "tables")
         fpath = os.path.normpath(os.path.join(base, frel))
         if not os.path.isfile(fpath):
-            raise meta.error(f"table file '{frel}' not found (looked in {base})", "fiducials",
+            raise meta.error(not_a_file("table file", frel, fpath, base), "fiducials",
                              "tables")
         fid_name, fid = frel, read_csv_table(fpath, frel)
         paths["fiducials"] = fpath
@@ -150,7 +151,7 @@ def _image_rows(it, base, fid):
             _check_scale(it, i, px[i], x0[i], z0[i])
         p = os.path.normpath(os.path.join(base, files[i]))
         if not os.path.isfile(p):
-            raise it.error(f"image file '{files[i]}' not found (looked in {base})", i, "file")
+            raise it.error(not_a_file("image file", files[i], p, base), i, "file")
         key = (al[i], int(plate[i]))
         pair = pairs.setdefault(key, {})
         if epoch[i] in pair:

@@ -27,6 +27,7 @@ import os
 
 import numpy as np
 
+from .files import not_a_file
 from .model import (ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET, FORMATS, METHODS, Alignment,
                     Benchmarks, Geodetic, Pointings, Profile, Survey, Taping)
 from .survey_file import Meta, TomlText, get_value, iso_date, load_toml
@@ -119,7 +120,7 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS, images=True):
         rel = get_value(meta, tables_d, key, str, "tables")
         p = os.path.normpath(os.path.join(base, rel))
         if not os.path.isfile(p):
-            raise meta.error(f"table file '{rel}' not found (looked in {base})", key, "tables")
+            raise meta.error(not_a_file("table file", rel, p, base), key, "tables")
         paths[key] = p
         tables[key] = read_csv_table(p, rel, numbers=numbers.get(key, ()))
     return tables, paths
