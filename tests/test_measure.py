@@ -538,3 +538,19 @@ def test_fiducials_that_fix_no_frame_are_named(tmp_path, capsys, damage, expect)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expect in err, err
     assert not (tmp_path / "p.csv").exists()
+
+
+def test_a_survey_naming_both_parallaxes_and_images_is_refused(tmp_path, capsys):
+    """'measure' said the survey names no images table; 'run' used the parallaxes."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    s = d / "survey.toml"
+    s.write_text(s.read_text().replace('images = "images.csv"', 'images = "images.csv"\n'
+                                       'parallaxes = "parallaxes_exact.csv"'))
+    for argv in (["measure", str(s), "-o", str(tmp_path / "p.csv")],
+                 ["run", str(s), "-o", str(tmp_path / "out"), "--format", "csv"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        assert "survey.toml, line 30, key tables[0].images: the survey names both" in err, err

@@ -106,6 +106,10 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS, images=True):
     if not isinstance(tables_d, dict):
         raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
                          "and parallaxes", None, label="tables")
+    if images and "images" in tables_d and "parallaxes" in tables_d:
+        raise meta.error("the survey names both parallaxes and images: the record comes "
+                         "from one of them (images.csv is measured in place of "
+                         "parallaxes.csv); remove one", "images", "tables")
     tables, paths = {}, {}
     photogrammetric = bool(data.get("alignment"))
     for key in keys:
