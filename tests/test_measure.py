@@ -554,3 +554,11 @@ def test_a_survey_naming_both_parallaxes_and_images_is_refused(tmp_path, capsys)
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1, err
         assert "survey.toml, line 30, key tables[0].images: the survey names both" in err, err
+
+
+def test_a_record_under_a_file_is_named_so(tmp_path, capsys):
+    from profileshift.data import demo_images_path
+    (tmp_path / "f").write_text("x")
+    assert main(["measure", demo_images_path(), "-o", str(tmp_path / "f" / "p.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("p.csv: the folder of the record is a file, not a folder"), err

@@ -169,8 +169,11 @@ def run_measure(args):
     check_not_input(out, inputs)
     if os.path.isdir(out):
         raise SurveyError("expected a file name for the record, got a folder", out)
-    if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
-        raise SurveyError("the folder of the record does not exist", out)
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise SurveyError("the folder of the record is a file, not a folder"
+                          if os.path.exists(parent) else
+                          "the folder of the record does not exist", out)
     if os.path.exists(out) and not args.overwrite:
         raise SurveyError("the record exists already; pass --overwrite to replace it", out)
     bar = progress_bar(args)
