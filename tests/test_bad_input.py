@@ -411,6 +411,9 @@ def _bytes(path, fn):
      ("benchmarks.csv", "row 8", "never closed")),
     ("taping.csv", lambda b: b.replace(b",", b";"),
      ("taping.csv", "row 1", "comma-separated", "';'")),
+    ("taping.csv", lambda b: b.replace(b",", b";").replace(b".", b","),   # 3 cells in row 2
+     ("taping.csv", "row 1", "comma-separated", "';'")),
+    ("taping.csv", lambda b: b"\n" + b, ("taping.csv", "row 1", "the first row is empty")),
     ("parallaxes.csv", lambda b: b.replace(b"\n", b",id\n", 1).replace(b"\n", b",X\n")
      .replace(b",id,X\n", b",id\n", 1), ("parallaxes.csv", "row 1", "column id", "twice")),
     ("parallaxes.csv", lambda b: b.replace(b"A1,1,R7,F,-0.001", b"A1,99999999999999999999,R7,F,"

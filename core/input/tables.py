@@ -484,6 +484,7 @@ def _read_careful(path, name):
                 header = next(reader)
             except StopIteration:
                 raise SurveyError("the table is empty: expected a header row", name, 1) from None
+            _check_header(header, name)
             rows, numbers = [], []
             while True:
                 start = reader.line_num + 1
@@ -511,8 +512,12 @@ def _read_careful(path, name):
 def _check_header(header, name):
     """A header naming a column twice, or not comma-separated, is refused: the
     last column of a name would hide the first, and a ';' file has one column."""
-    if len(header) == 1 and (";" in header[0] or "\t" in header[0]):
-        sep = "';'" if ";" in header[0] else "a tab"
+    if not any(h.strip() for h in header):
+        raise SurveyError("the first row is empty: expected the header row (the column "
+                          "names)", name, 1)
+    seps = [c for c in (";", "\t", "|") if len(header) == 1 and c in header[0]]
+    if seps:
+        sep = "a tab" if seps[0] == "\t" else f"'{seps[0]}'"
         raise SurveyError(f"expected comma-separated columns, the header is separated by "
                           f"{sep}: {header[0]!r}", name, 1)
     seen = set()
