@@ -458,3 +458,34 @@ def test_a_table_that_is_a_folder_is_named_so(survey, capsys):
     (survey / "taping.csv").unlink()
     (survey / "taping.csv").mkdir()
     run_bad(survey, capsys, "survey.toml", "tables[0].taping", "'taping.csv' is a folder")
+
+
+def _geodetic_only(survey, keep):
+    """The demo without its alignments: the benchmarks ``keep(rows)`` with a shift."""
+    p = survey / "survey.toml"
+    t = p.read_text()
+    t = t.split("[[alignment]]")[0] + "[tables]" + t.split("[tables]")[1]
+    p.write_text(t.replace('taping = "taping.csv"\n', "").replace(
+        'parallaxes = "parallaxes.csv"\n', ""))
+    b, g = rows(survey / "benchmarks.csv"), rows(survey / "geodetic.csv")
+    shifted = {r[0] for r in g[1:]}
+    write(survey / "benchmarks.csv",
+          [b[0]] + keep([r[:2] + [""] + r[3:] for r in b[1:] if r[0] in shifted]))
+
+
+@pytest.mark.parametrize("command", ["run", "epochs"])
+def test_a_common_line_of_no_length_is_refused(survey, capsys, command):
+    """Every benchmark of the profile at one point: 'epochs' divided by the length."""
+    _geodetic_only(survey, lambda r: [x[:3] + r[0][3:] for x in r])
+    out = survey.parent / "out"
+    assert main([command, str(survey / "survey.toml"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "line 14, key profile[0].common_line: the common line R1 -> R12" in err, err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_profile_of_one_benchmark_needs_a_common_line(survey, capsys):
+    _geodetic_only(survey, lambda r: r[:1])
+    edit_toml(survey / "survey.toml", 'common_line = ["R1", "R12"]\n', "")
+    run_bad(survey, capsys, "survey.toml", "line 13", "profile[0].id", "one benchmark, 'R1'")

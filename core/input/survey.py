@@ -302,6 +302,7 @@ def _profiles(meta, data, bm, bindex, bt):
                 if c not in bindex:
                     raise meta.error(f"common_line benchmark '{c}' is not in {bt.name}",
                                      "common_line", "profile", j)
+        _common_line_length(meta, p, j, pid, cl, bm, bindex)
         profiles.append(Profile(pid, tuple(cl)))
     declared = {p.id for p in profiles}
     for u, pid in enumerate(uniq):
@@ -310,6 +311,21 @@ def _profiles(meta, data, bm, bindex, bt):
                            f"list ({', '.join(p.id for p in profiles)})", int(first[u]),
                            "profile")
     return profiles
+
+
+def _common_line_length(meta, p, j, pid, cl, bm, bindex):
+    """The common line sets the profile's frame: its ends at least 1 m apart in plan
+    (a line of length 0 has no direction; it was a ZeroDivisionError in 'epochs')."""
+    i0, i1 = bindex[cl[0]], bindex[cl[1]]
+    length = float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0]))
+    if length >= 1.0:
+        return
+    if cl[0] == cl[1]:
+        raise meta.error(f"profile '{pid}' has one benchmark, '{cl[0]}': its common line "
+                         "needs two (add a benchmark or give common_line)", "id", "profile", j)
+    raise meta.error(f"the common line {cl[0]} -> {cl[1]} of profile '{pid}' is {length:.3f} m "
+                     "long in plan: its ends must be at least 1 m apart",
+                     "common_line" if "common_line" in p else "id", "profile", j)
 
 
 # ---- alignments -----------------------------------------------------------------------
