@@ -489,3 +489,10 @@ def test_a_profile_of_one_benchmark_needs_a_common_line(survey, capsys):
     _geodetic_only(survey, lambda r: r[:1])
     edit_toml(survey / "survey.toml", 'common_line = ["R1", "R12"]\n', "")
     run_bad(survey, capsys, "survey.toml", "line 13", "profile[0].id", "one benchmark, 'R1'")
+
+
+def test_a_survey_of_geodetic_shifts_only_with_none_is_refused(survey, capsys):
+    """geodetic.csv of a header only, no alignments: it wrote results of empty shifts."""
+    _geodetic_only(survey, lambda r: r)
+    write(survey / "geodetic.csv", rows(survey / "geodetic.csv")[:1])
+    run_bad(survey, capsys, "geodetic.csv, row 2: the table has no rows")

@@ -27,6 +27,7 @@ import os
 
 import numpy as np
 
+from .errors import SurveyError
 from .files import not_a_file
 from .model import (ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET, FORMATS, METHODS, Alignment,
                     Benchmarks, Geodetic, Pointings, Profile, Survey, Taping)
@@ -82,6 +83,10 @@ def read_survey(path):
                                                          "parallaxes"))
     images = table_paths.pop("_images", None)
     survey = build_survey(data, tables, source=path, meta=meta)
+    if not survey.alignments and not len(tables["geodetic"]):
+        raise SurveyError("the table has no rows: a survey without [[alignment]] reports "
+                          "the geodetic shifts only, and there are none",
+                          tables["geodetic"].name, 2)
     survey.table_names = {k: t.name for k, t in tables.items()}
     survey.options["table_paths"] = table_paths
     if images is not None:
