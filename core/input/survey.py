@@ -319,17 +319,17 @@ def _profiles(meta, data, bm, bindex, bt):
 
 
 def _common_line_length(meta, p, j, pid, cl, bm, bindex):
-    """The common line sets the profile's frame: its ends at least 1 m apart in plan
-    (a line of length 0 has no direction; it was a ZeroDivisionError in 'epochs')."""
+    """The common line sets the profile's frame: its ends apart in plan (a line of
+    length 0 has no direction; it was a ZeroDivisionError in 'epochs').  Only 0 here:
+    coordinates in degrees are the CRS check's to name."""
     i0, i1 = bindex[cl[0]], bindex[cl[1]]
-    length = float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0]))
-    if length >= 1.0:
+    if float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])) > 0.0:
         return
     if cl[0] == cl[1]:
         raise meta.error(f"profile '{pid}' has one benchmark, '{cl[0]}': its common line "
                          "needs two (add a benchmark or give common_line)", "id", "profile", j)
-    raise meta.error(f"the common line {cl[0]} -> {cl[1]} of profile '{pid}' is {length:.3f} m "
-                     "long in plan: its ends must be at least 1 m apart",
+    raise meta.error(f"the common line {cl[0]} -> {cl[1]} of profile '{pid}' has both ends "
+                     "at one point in plan: it gives the profile no direction",
                      "common_line" if "common_line" in p else "id", "profile", j)
 
 
