@@ -290,6 +290,12 @@ IMPLAUSIBLE = [
      ("geodetic.csv", "row 4", "column m_H_mm", "standard error of 0")),
     ("a taping standard error of 0", lambda s: _cell(s / "taping.csv", 4, "m_along_mm", "0.0"),
      ("taping.csv", "row 5", "column m_along_mm", "standard error of 0")),
+    ("a geodetic standard error of 1e300 mm (overflowed)", lambda s: _cell(
+        s / "geodetic.csv", 3, "m_plan_mm", "1e300"),
+     ("geodetic.csv", "row 4", "column m_plan_mm", "standard error of 1e+300 mm")),
+    ("a taping standard error of 1e15 mm", lambda s: _cell(
+        s / "taping.csv", 4, "m_along_mm", "1e15"),
+     ("taping.csv", "row 5", "column m_along_mm", "beyond any plate")),
     ("a taped shift of 5 km", lambda s: _cell(s / "taping.csv", 2, "d_along_mm", "5e6"),
      ("taping.csv", "row 3", "column d_along_mm", "beyond any plate")),
     ("grid_scale 0", lambda s: edit_toml(s / "survey.toml", 'method = "rigorous"',
@@ -339,3 +345,154 @@ def test_the_plate_format_sets_the_bound(survey, capsys):
               "focal_length_mm = 190.0\nplate_format_mm = [150, 130]")
     run_bad(survey, capsys, "parallaxes.csv", "row 41", "column x_mm", "80 mm",
             "150 x 130 mm plate")
+
+
+# ---------------------------------------------------------------------------
+# TOML values of the wrong type or not finite, and sections of the wrong shape
+
+@pytest.mark.parametrize("old,new,expect", [
+    ("focal_length_mm = 190.0", "focal_length_mm = inf", ("line 10", "camera[0].focal_length_mm",
+                                                          "got inf")),
+    ("focal_length_mm = 190.0", "focal_length_mm = 1e309", ("camera[0].focal_length_mm",
+                                                            "1 to 5000 mm")),
+    ("focal_length_mm = 190.0", "focal_length_mm = 1e-300", ("camera[0].focal_length_mm",)),
+    ("instrument_height_m = 1.45", "instrument_height_m = 1" + "0" * 400,   # OverflowError
+     ("line 22", "alignment[0].instrument_height_m", "got inf")),
+    ("pass_tolerance_mm = 0.015", "pass_tolerance_mm = -1" + "0" * 400,
+     ("options[0].pass_tolerance_mm", "got -inf")),
+    ("pass_tolerance_mm = 0.015", "pass_tolerance_mm = inf",
+     ("options[0].pass_tolerance_mm", "finite")),
+    ('name = "Example landslide, profile line P1"', 'name = ["P1"]',
+     ("line 2", "key name", "expected a string")),
+    ('name = "Example landslide, profile line P1"', "name = 1.0", ("key name", "got 1.0")),
+    ('[[alignment]]', '[[profile]]\nid = "P1"\n\n[[alignment]]',
+     ("line 17", "profile[1].id", "duplicate profile id 'P1'")),
+])
+def test_toml_values_refused(survey, capsys, old, new, expect):
+    edit_toml(survey / "survey.toml", old, new)
+    run_bad(survey, capsys, "survey.toml", *expect)
+
+
+@pytest.mark.parametrize("line,section,expect", [
+    ("alignment = [1, 2]", None, ("line 1", "alignment[0]", "[[alignment]] table")),
+    ("profile = ['P1']", '[[profile]]\nid = "P1"\ncommon_line = ["R1", "R12"]',
+     ("line 1", "profile[0]", "[[profile]] table")),
+    ("options = 1", '[options]\npass_tolerance_mm = 0.015\nmethod = "rigorous"',
+     ("line 1", "key options", "section [options]")),
+])
+def test_toml_sections_of_the_wrong_shape(survey, capsys, line, section, expect):
+    p = survey / "survey.toml"
+    text = p.read_text()
+    if section is None:             # the [[alignment]] tables replaced by the line
+        text = text.split("[[alignment]]")[0] + "[tables]" + text.split("[tables]")[1]
+    else:
+        text = text.replace(section, "")
+    p.write_text(line + "\n" + text)
+    run_bad(survey, capsys, "survey.toml", *expect)
+
+
+def test_toml_with_a_byte_order_mark_is_read(survey, capsys):
+    p = survey / "survey.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    assert main(["check", str(p)]) == 0, capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------
+# CSV text that reads as something else than it says
+
+def _bytes(path, fn):
+    path.write_bytes(fn(path.read_bytes()))
+
+
+@pytest.mark.parametrize("table,damage,expect", [
+    ("geodetic.csv", lambda b: b.replace(b"R7", b'"R7', 1),
+     ("geodetic.csv", "row 4", "quote opened here is never closed")),
+    ("benchmarks.csv", lambda b: b.replace(b"R7", b'"R7', 1),
+     ("benchmarks.csv", "row 8", "never closed")),
+    ("taping.csv", lambda b: b.replace(b",", b";"),
+     ("taping.csv", "row 1", "comma-separated", "';'")),
+    ("taping.csv", lambda b: b.replace(b",", b";").replace(b".", b","),   # 3 cells in row 2
+     ("taping.csv", "row 1", "comma-separated", "';'")),
+    ("taping.csv", lambda b: b"\n" + b, ("taping.csv", "row 1", "the first row is empty")),
+    ("parallaxes.csv", lambda b: b.replace(b"\n", b",id\n", 1).replace(b"\n", b",X\n")
+     .replace(b",id,X\n", b",id\n", 1), ("parallaxes.csv", "row 1", "column id", "twice")),
+    ("parallaxes.csv", lambda b: b.replace(b"A1,1,R7,F,-0.001", b"A1,99999999999999999999,R7,F,"
+                                           b"-0.001", 1),
+     ("parallaxes.csv", "row 2", "column plate", "whole number")),
+])
+def test_csv_text_refused_where_it_is(survey, capsys, table, damage, expect):
+    _bytes(survey / table, damage)
+    run_bad(survey, capsys, *expect)
+
+
+def test_a_cell_with_line_breaks_is_quoted_on_one_line(survey, capsys):
+    edit_toml(survey / "survey.toml", 'target = "R7"', 'target = "R7\\nR8"')
+    err = run_bad(survey, capsys, "survey.toml", "alignment[0].target")
+    assert "'R7\\nR8'" in err
+
+
+def test_an_option_that_does_not_parse_is_one_line(survey, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["run", str(survey / "survey.toml"), "-o", str(survey.parent / "out"),
+              "--alpha", "x"])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and len(err.splitlines()) == 1, err
+    assert "--alpha" in err and "'x'" in err
+
+
+@pytest.mark.parametrize("name", ["fid", "geom", "ID"])
+def test_an_extra_column_named_as_a_field_is_left_out_with_a_warning(survey, capsys, name):
+    """An extra benchmarks column named like a result column but for case, or like the
+    GeoPackage's own fid and geometry: it was a pyogrio FieldError traceback."""
+    t = rows(survey / "benchmarks.csv")
+    write(survey / "benchmarks.csv", [t[0] + [name]] + [r + ["x"] for r in t[1:]])
+    out = survey.parent / "out"
+    assert main(["run", str(survey / "survey.toml"), "-o", str(out), "--no-pictures"]) == 0
+    said = capsys.readouterr().out
+    assert f"warning: benchmarks column '{name}' is not carried" in said
+    assert (out / "results.gpkg").stat().st_size > 0
+    assert name not in rows(out / "results.csv")[0]
+
+
+def test_a_table_that_is_a_folder_is_named_so(survey, capsys):
+    (survey / "taping.csv").unlink()
+    (survey / "taping.csv").mkdir()
+    run_bad(survey, capsys, "survey.toml", "tables[0].taping", "'taping.csv' is a folder")
+
+
+def _geodetic_only(survey, keep):
+    """The demo without its alignments: the benchmarks ``keep(rows)`` with a shift."""
+    p = survey / "survey.toml"
+    t = p.read_text()
+    t = t.split("[[alignment]]")[0] + "[tables]" + t.split("[tables]")[1]
+    p.write_text(t.replace('taping = "taping.csv"\n', "").replace(
+        'parallaxes = "parallaxes.csv"\n', ""))
+    b, g = rows(survey / "benchmarks.csv"), rows(survey / "geodetic.csv")
+    shifted = {r[0] for r in g[1:]}
+    write(survey / "benchmarks.csv",
+          [b[0]] + keep([r[:2] + [""] + r[3:] for r in b[1:] if r[0] in shifted]))
+
+
+@pytest.mark.parametrize("command", ["run", "epochs"])
+def test_a_common_line_of_no_length_is_refused(survey, capsys, command):
+    """Every benchmark of the profile at one point: 'epochs' divided by the length."""
+    _geodetic_only(survey, lambda r: [x[:3] + r[0][3:] for x in r])
+    out = survey.parent / "out"
+    assert main([command, str(survey / "survey.toml"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "line 14, key profile[0].common_line: the common line R1 -> R12" in err, err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_profile_of_one_benchmark_needs_a_common_line(survey, capsys):
+    _geodetic_only(survey, lambda r: r[:1])
+    edit_toml(survey / "survey.toml", 'common_line = ["R1", "R12"]\n', "")
+    run_bad(survey, capsys, "survey.toml", "line 13", "profile[0].id", "one benchmark, 'R1'")
+
+
+def test_a_survey_of_geodetic_shifts_only_with_none_is_refused(survey, capsys):
+    """geodetic.csv of a header only, no alignments: it wrote results of empty shifts."""
+    _geodetic_only(survey, lambda r: r)
+    write(survey / "geodetic.csv", rows(survey / "geodetic.csv")[:1])
+    run_bad(survey, capsys, "geodetic.csv, row 2: the table has no rows")

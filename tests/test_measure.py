@@ -466,3 +466,99 @@ def test_measure_survey_checks_its_options(bad):
     from profileshift.measurement.measure import MeasureOptions, measure_survey
     with pytest.raises(SurveyError, match=f"^{list(bad)[0]}: expected"):
         measure_survey(read_survey(demo_images_path()), MeasureOptions(**bad))
+
+
+@pytest.mark.parametrize("column,value,expect", [
+    ("pixel_mm", "1e-300", "a pixel size of 0.0001 to 10 mm"),
+    ("pixel_mm", "1e300", "a pixel size of 0.0001 to 10 mm"),
+    ("x0_px", "1e300", "at most 1000 mm"),
+    ("z0_px", "-1e300", "at most 1000 mm"),
+])
+def test_an_absurd_image_scale_is_refused_in_images_csv(tmp_path, capsys, column, value,
+                                                        expect):
+    """A typing error in the pixel size or the principal point: named there (it was a
+    ZeroDivisionError in the matching), for measure and for run alike."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    t = d / "images.csv"
+    rows = t.read_text().splitlines()
+    head = rows[0].split(",")
+    cells = rows[2].split(",")
+    cells[head.index(column)] = value
+    rows[2] = ",".join(cells)
+    t.write_text("\n".join(rows) + "\n")
+    for argv in (["measure", str(d / "survey.toml"), "-o", str(tmp_path / "p.csv")],
+                 ["run", str(d / "survey.toml"), "-o", str(tmp_path / "out"), "--format",
+                  "csv"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        assert f"images.csv, row 3, column {column}: " in err and expect in err, err
+    assert not (tmp_path / "p.csv").exists() and not (tmp_path / "out").exists()
+
+
+def _demo_fiducials(d, damage):
+    """demo_images with eight exact fiducial marks per image in place of its pixel
+    scale, one cell then damaged by ``damage(rows)``."""
+    t = d / "images.csv"
+    lines = t.read_text().splitlines()
+    fid = [["file", "mark", "x_mm", "z_mm", "col_px", "row_px"]]
+    for line in lines[1:]:
+        r = line.split(",")
+        px, x0, z0 = float(r[4]), float(r[5]), float(r[6])
+        for k, (x, z) in enumerate([(-20, 10), (0, 11), (20, 10), (21, 0), (20, -10),
+                                    (0, -11), (-20, -10), (-21, 0)]):
+            fid.append([r[3], str(k + 1), str(x), str(z), str(x / px + x0), str(z0 - z / px)])
+    damage(fid)
+    (d / "fiducials.csv").write_text("\n".join(",".join(r) for r in fid) + "\n")
+    t.write_text("\n".join([lines[0]] + [",".join(l.split(",")[:4] + [""] * 3)
+                                         for l in lines[1:]]) + "\n")
+    s = d / "survey.toml"
+    s.write_text(s.read_text().replace('images = "images.csv"',
+                                       'images = "images.csv"\nfiducials = "fiducials.csv"'))
+
+
+@pytest.mark.parametrize("damage,expect", [
+    (lambda f: [r.__setitem__(slice(2, 4), ["1", "1"]) for r in f[1:]],
+     "fiducials.csv, row 2, column x_mm: the calibrated fiducial marks"),
+    (lambda f: f[3].__setitem__(2, "1e300"), "fiducials.csv, row 4, column x_mm: expected at "
+                                             "most 1000 mm"),
+    (lambda f: f[3].__setitem__(4, "1e300"), "fiducials.csv, row 4, column col_px: expected at "
+                                             "most 1e+07 px"),
+])
+def test_fiducials_that_fix_no_frame_are_named(tmp_path, capsys, damage, expect):
+    """Calibrated marks all at one point were a LinAlgError traceback; a mark 1e300 away
+    a 300-digit residual or 'on a line'."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    _demo_fiducials(d, damage)
+    assert main(["measure", str(d / "survey.toml"), "-o", str(tmp_path / "p.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expect in err, err
+    assert not (tmp_path / "p.csv").exists()
+
+
+def test_a_survey_naming_both_parallaxes_and_images_is_refused(tmp_path, capsys):
+    """'measure' said the survey names no images table; 'run' used the parallaxes."""
+    from profileshift.data import demo_images_path
+    d = tmp_path / "s"
+    shutil.copytree(Path(demo_images_path()).parent, d)
+    s = d / "survey.toml"
+    s.write_text(s.read_text().replace('images = "images.csv"', 'images = "images.csv"\n'
+                                       'parallaxes = "parallaxes_exact.csv"'))
+    for argv in (["measure", str(s), "-o", str(tmp_path / "p.csv")],
+                 ["run", str(s), "-o", str(tmp_path / "out"), "--format", "csv"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        assert "survey.toml, line 30, key tables[0].images: the survey names both" in err, err
+
+
+def test_a_record_under_a_file_is_named_so(tmp_path, capsys):
+    from profileshift.data import demo_images_path
+    (tmp_path / "f").write_text("x")
+    assert main(["measure", demo_images_path(), "-o", str(tmp_path / "f" / "p.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("p.csv: the folder of the record is a file, not a folder"), err

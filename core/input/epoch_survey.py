@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import SurveyError
 from .survey import build_survey, read_survey, read_survey_file, read_tables
-from .survey_file import Meta, get_value
+from .survey_file import Meta, as_float, get_value
 from .tables import RawTable, TextCodes, factorize, first_rows, lookup_codes
 
 __all__ = ["FORMAT", "EpochSurvey", "Pair", "read_epoch_survey", "build_epoch_survey",
@@ -205,7 +205,10 @@ def _epochs(meta, data):
     epochs.sort(key=lambda x: x[1])
     ids = [x[0] for x in epochs]
     dates = {x[0]: x[1] for x in epochs}
-    ref = str(data.get("reference_epoch", ids[0])).strip()
+    ref = data.get("reference_epoch", ids[0])
+    if isinstance(ref, bool) or not isinstance(ref, (str, int)):
+        raise meta.error(f"expected an epoch id (text), got {ref!r}", "reference_epoch")
+    ref = str(ref).strip()
     if ref not in dates:
         raise meta.error(f"reference_epoch '{ref}' is not an [[epoch]] id "
                          f"({', '.join(ids)})", "reference_epoch")
@@ -234,7 +237,7 @@ def _per_epoch_values(meta, data, ep):
                     raise meta.error(f"{key} must give a value per epoch, e.g. "
                                      f"{{ {later[0]} = 165.3 }} (current minus reference "
                                      "epoch)", key, "alignment", j)
-                v = {later[0]: float(v)}
+                v = {later[0]: as_float(v)}
             if not isinstance(v, dict):
                 raise meta.error(f"expected an inline table epoch id -> number, got {v!r}",
                                  key, "alignment", j)
@@ -249,7 +252,7 @@ def _per_epoch_values(meta, data, ep):
                 if eid == ref and x != 0:
                     raise meta.error(f"the change at the reference epoch '{ref}' must be 0",
                                      key, "alignment", j)
-                out[eid] = float(x)
+                out[eid] = as_float(x)
             vals[key] = out
         per_epoch.append(vals)
     return al_list, per_epoch

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SurveyError
+from .files import not_a_file
 from .tables import RawTable, read_csv_table
 
 __all__ = ["ImageSet", "ImageRow", "read_image_tables", "EPOCHS", "FIDUCIAL_COLUMNS"]
@@ -103,7 +104,7 @@ def read_image_tables(meta, data, base, tables_d, tables):
     rel = get_value(meta, tables_d, "images", str, "tables")
     path = os.path.normpath(os.path.join(base, rel))
     if not os.path.isfile(path):
-        raise meta.error(f"table file '{rel}' not found (looked in {base})", "images", "tables")
+        raise meta.error(not_a_file("table file", rel, path, base), "images", "tables")
     it = read_csv_table(path, rel)
     paths = {"images": path}
     fid_name, fid = "", None
@@ -111,7 +112,7 @@ def read_image_tables(meta, data, base, tables_d, tables):
         frel = get_value(meta, tables_d, "fiducials", str, "tables")
         fpath = os.path.normpath(os.path.join(base, frel))
         if not os.path.isfile(fpath):
-            raise meta.error(f"table file '{frel}' not found (looked in {base})", "fiducials",
+            raise meta.error(not_a_file("table file", frel, fpath, base), "fiducials",
                              "tables")
         fid_name, fid = frel, read_csv_table(fpath, frel)
         paths["fiducials"] = fpath
@@ -147,11 +148,10 @@ def _image_rows(it, base, fid):
                     raise it.error(f"expected a number (or fiducial marks for "
                                    f"'{files[i]}' in the fiducials table), found an empty cell",
                                    i, col)
-            if not px[i] > 0:
-                raise it.error(f"the pixel size must be positive, got {px[i]}", i, "pixel_mm")
+            _check_scale(it, i, px[i], x0[i], z0[i])
         p = os.path.normpath(os.path.join(base, files[i]))
         if not os.path.isfile(p):
-            raise it.error(f"image file '{files[i]}' not found (looked in {base})", i, "file")
+            raise it.error(not_a_file("image file", files[i], p, base), i, "file")
         key = (al[i], int(plate[i]))
         pair = pairs.setdefault(key, {})
         if epoch[i] in pair:
@@ -161,6 +161,28 @@ def _image_rows(it, base, fid):
                                   float(x0[i]), float(z0[i]), int(it.row_numbers[i]),
                                   fid.get(files[i]))
     return pairs
+
+
+#: Pixel sizes on the image plane accepted in images.csv, mm (a scan of 0.1 um to a
+#: coarse 10 mm); the principal point at most this far off the image's first pixel, mm.
+PIXEL_MM = (1e-4, 10.0)
+PRINCIPAL_POINT_MM = 1000.0
+#: A fiducial mark's pixel position at most this far from the first pixel (any scan).
+PIXEL_POSITION = 1e7
+
+
+def _check_scale(it, i, px, x0, z0):
+    """Row ``i``'s pixel size and principal point: plausible, or the typing error named."""
+    if not px > 0:
+        raise it.error(f"the pixel size must be positive, got {px}", i, "pixel_mm")
+    if not PIXEL_MM[0] <= px <= PIXEL_MM[1]:
+        raise it.error(f"expected a pixel size of {PIXEL_MM[0]:g} to {PIXEL_MM[1]:g} mm, "
+                       f"got {px}", i, "pixel_mm")
+    for col, v in (("x0_px", x0), ("z0_px", z0)):
+        if not abs(v) * px <= PRINCIPAL_POINT_MM:
+            raise it.error(f"the principal point {v} px is {abs(v) * px:.6g} mm from the "
+                           f"image's first pixel: expected at most {PRINCIPAL_POINT_MM:g} mm",
+                           i, col)
 
 
 def _check_pairs(it, pairs):
@@ -187,6 +209,14 @@ def _fiducials(ft, it):
         if f not in known:
             raise ft.error(f"image '{f}' is not in {it.name}", i, "file")
         order.setdefault(f, []).append(i)
+    for c, v, bound, what in (("x_mm", x, PRINCIPAL_POINT_MM, "mm from the principal point"),
+                              ("z_mm", z, PRINCIPAL_POINT_MM, "mm from the principal point"),
+                              ("col_px", col, PIXEL_POSITION, "px from the first pixel"),
+                              ("row_px", row, PIXEL_POSITION, "px from the first pixel")):
+        far = np.flatnonzero(~(np.abs(v) <= bound))
+        if far.size:
+            raise ft.error(f"expected at most {bound:g} {what}, got {v[far[0]]}",
+                           int(far[0]), c)
     for f, idx in order.items():
         idx = np.asarray(idx)
         m = marks[idx].tolist()

@@ -22,10 +22,13 @@ one in the order of the checks below (tables in the order benchmarks,
 profiles, alignments, geodetic, taping, parallaxes; rows in table order).
 """
 
+import math
 import os
 
 import numpy as np
 
+from .errors import SurveyError
+from .files import not_a_file
 from .model import (ROLE_BENCHMARK, ROLE_CONTROL, ROLE_TARGET, FORMATS, METHODS, Alignment,
                     Benchmarks, Geodetic, Pointings, Profile, Survey, Taping)
 from .survey_file import Meta, TomlText, get_value, iso_date, load_toml
@@ -36,6 +39,9 @@ __all__ = ["read_survey", "build_survey", "NUMBER_COLUMNS"]
 #: Default ``[camera] plate_format_mm``: width (across, x) and height (up, z) of the
 #: plate, mm -- the 13 x 18 cm plate of the Zeiss Photheo 19/1318, landscape.
 PLATE_FORMAT_MM = (180.0, 130.0)
+#: Principal distances accepted as ``[camera] focal_length_mm`` (a geodetic-only survey
+#: may give 1.0); beyond them, or not finite, the value can only be a typing error.
+FOCAL_LENGTH_MM = (1.0, 5000.0)
 #: Room beyond the plate's edge for the comparator's zero and the aiming of the camera.
 PLATE_MARGIN_MM = 5.0
 #: Coordinates beyond this (m) fit no projected CRS in metres.
@@ -77,6 +83,10 @@ def read_survey(path):
                                                          "parallaxes"))
     images = table_paths.pop("_images", None)
     survey = build_survey(data, tables, source=path, meta=meta)
+    if not survey.alignments and not len(tables["geodetic"]):
+        raise SurveyError("the table has no rows: a survey without [[alignment]] reports "
+                          "the geodetic shifts only, and there are none",
+                          tables["geodetic"].name, 2)
     survey.table_names = {k: t.name for k, t in tables.items()}
     survey.options["table_paths"] = table_paths
     if images is not None:
@@ -101,6 +111,10 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS, images=True):
     if not isinstance(tables_d, dict):
         raise meta.error("missing section [tables] naming benchmarks, geodetic, taping "
                          "and parallaxes", None, label="tables")
+    if images and "images" in tables_d and "parallaxes" in tables_d:
+        raise meta.error("the survey names both parallaxes and images: the record comes "
+                         "from one of them (images.csv is measured in place of "
+                         "parallaxes.csv); remove one", "images", "tables")
     tables, paths = {}, {}
     photogrammetric = bool(data.get("alignment"))
     for key in keys:
@@ -115,7 +129,7 @@ def read_tables(path, data, meta, keys, numbers=NUMBER_COLUMNS, images=True):
         rel = get_value(meta, tables_d, key, str, "tables")
         p = os.path.normpath(os.path.join(base, rel))
         if not os.path.isfile(p):
-            raise meta.error(f"table file '{rel}' not found (looked in {base})", key, "tables")
+            raise meta.error(not_a_file("table file", rel, p, base), key, "tables")
         paths[key] = p
         tables[key] = read_csv_table(p, rel, numbers=numbers.get(key, ()))
     return tables, paths
@@ -172,7 +186,10 @@ def _survey_head(meta, data, source):
     if fmt not in FORMATS:
         raise meta.error(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}",
                          "format")
-    name = str(data.get("name", "") or os.path.basename(source))
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise meta.error(f"expected a string, got {name!r}", "name")
+    name = name or os.path.basename(source)
     crs = get_value(meta, data, "crs", str)
     epochs_d = data.get("epochs")
     if not isinstance(epochs_d, dict):
@@ -186,13 +203,16 @@ def _survey_head(meta, data, source):
     if not isinstance(cam, dict):
         raise meta.error("missing section [camera] with focal_length_mm", None, label="camera")
     f = get_value(meta, cam, "focal_length_mm", float, "camera")
-    if not f > 0:
-        raise meta.error(f"focal_length_mm must be positive, got {f}", "focal_length_mm",
-                         "camera")
+    if not FOCAL_LENGTH_MM[0] <= f <= FOCAL_LENGTH_MM[1]:
+        raise meta.error(f"focal_length_mm must be a principal distance of "
+                         f"{FOCAL_LENGTH_MM[0]:g} to {FOCAL_LENGTH_MM[1]:g} mm, got {f}",
+                         "focal_length_mm", "camera")
     opts = data.get("options", {}) or {}
+    if not isinstance(opts, dict):
+        raise meta.error(f"expected a section [options] of keys, got {opts!r}", "options")
     tol = get_value(meta, opts, "pass_tolerance_mm", float, "options", default=0.015)
-    if not tol > 0:
-        raise meta.error(f"pass_tolerance_mm must be positive, got {tol}",
+    if not 0 < tol < math.inf:
+        raise meta.error(f"pass_tolerance_mm must be a positive finite number, got {tol}",
                          "pass_tolerance_mm", "options")
     method = opts.get("method", "rigorous")
     if method not in METHODS:
@@ -269,6 +289,8 @@ def _profiles(meta, data, bm, bindex, bt):
     profiles = []
     for j, p in enumerate(prof_list):
         pid = get_value(meta, p, "id", str, "profile", j)
+        if any(q.id == pid for q in profiles):
+            raise meta.error(f"duplicate profile id '{pid}'", "id", "profile", j)
         if pid not in members:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
                              f"{bt.name}", "id", "profile", j)
@@ -285,6 +307,7 @@ def _profiles(meta, data, bm, bindex, bt):
                 if c not in bindex:
                     raise meta.error(f"common_line benchmark '{c}' is not in {bt.name}",
                                      "common_line", "profile", j)
+        _common_line_length(meta, p, j, pid, cl, bm, bindex)
         profiles.append(Profile(pid, tuple(cl)))
     declared = {p.id for p in profiles}
     for u, pid in enumerate(uniq):
@@ -293,6 +316,21 @@ def _profiles(meta, data, bm, bindex, bt):
                            f"list ({', '.join(p.id for p in profiles)})", int(first[u]),
                            "profile")
     return profiles
+
+
+def _common_line_length(meta, p, j, pid, cl, bm, bindex):
+    """The common line sets the profile's frame: its ends apart in plan (a line of
+    length 0 has no direction; it was a ZeroDivisionError in 'epochs').  Only 0 here:
+    coordinates in degrees are the CRS check's to name."""
+    i0, i1 = bindex[cl[0]], bindex[cl[1]]
+    if float(np.hypot(bm.E[i1] - bm.E[i0], bm.N[i1] - bm.N[i0])) > 0.0:
+        return
+    if cl[0] == cl[1]:
+        raise meta.error(f"profile '{pid}' has one benchmark, '{cl[0]}': its common line "
+                         "needs two (add a benchmark or give common_line)", "id", "profile", j)
+    raise meta.error(f"the common line {cl[0]} -> {cl[1]} of profile '{pid}' has both ends "
+                     "at one point in plan: it gives the profile no direction",
+                     "common_line" if "common_line" in p else "id", "profile", j)
 
 
 # ---- alignments -----------------------------------------------------------------------
@@ -425,6 +463,8 @@ def _geodetic(meta, gt, alignments, bindex, bt, exact=False):
     _first_implausible(gt, [(c, np.abs(v) > SHIFT_LIMIT_MM, _too_far(v))
                             for c, v in (("dE_mm", geo.dE), ("dN_mm", geo.dN),
                                          ("dH_mm", geo.dH))]
+                       + [(c, v > SHIFT_LIMIT_MM, _error_too_large(v))
+                          for c, v in (("m_plan_mm", geo.m_plan), ("m_H_mm", geo.m_H))]
                        + ([] if exact else [(c, v == 0, _zero_error)
                                             for c, v in (("m_plan_mm", geo.m_plan),
                                                          ("m_H_mm", geo.m_H))]))
@@ -446,6 +486,11 @@ def _too_far(v):
                       "is beyond any plate: a typing error?")
 
 
+def _error_too_large(v):
+    return lambda i: (f"a standard error of {v[i]:g} mm ({v[i] / 1e6:g} km) is beyond any "
+                      "plate: a typing error?")
+
+
 def _zero_error(i):
     return ("a standard error of 0: no measurement is exact, and the significance test "
             "divides by it (expected the precision of the measurement, e.g. 0.5)")
@@ -464,7 +509,9 @@ def _taping(tt, bm, bindex, bt, ap, exact=False):
     if bad.size:
         raise tt.error("a standard error cannot be negative", bad[0], "m_along_mm")
     _first_implausible(tt, [("d_along_mm", np.abs(tap.d_along) > SHIFT_LIMIT_MM,
-                             _too_far(tap.d_along))]
+                             _too_far(tap.d_along)),
+                            ("m_along_mm", tap.m_along > SHIFT_LIMIT_MM,
+                             _error_too_large(tap.m_along))]
                        + ([] if exact else [("m_along_mm", tap.m_along == 0, _zero_error)]))
     tapped = np.zeros(len(bm), dtype=bool)
     tapped[t_b] = True

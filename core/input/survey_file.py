@@ -6,13 +6,14 @@ key alignment[0].target: ...``) and :func:`get_value` reads a typed key.
 """
 
 import datetime as _dt
+import math
 import os
 import re
 import sys
 
 from .errors import SurveyError
 
-__all__ = ["TomlText", "Meta", "get_value", "load_toml", "iso_date"]
+__all__ = ["TomlText", "Meta", "get_value", "as_float", "load_toml", "iso_date"]
 
 
 class TomlText:
@@ -73,6 +74,12 @@ class Meta:
 
 
 def get_value(meta, d, key, kind, section=None, index=0, default=None, required=True):
+    if not isinstance(d, dict):     # e.g. ``alignment = [1, 2]`` for [[alignment]] tables
+        line = meta.text.line_of(None, section, index) if meta.text and section else None
+        if line is None and meta.text and section:
+            line = meta.text.line_of(section)          # ``section = [...]`` on one line
+        raise SurveyError(f"expected a [[{section}]] table of keys, got {d!r}", meta.name,
+                          line, f"{section}[{index}]" if section else None)
     if key not in d:
         if required and default is None:
             raise meta.error(f"missing key '{key}'", key if not section else None,
@@ -83,7 +90,7 @@ def get_value(meta, d, key, kind, section=None, index=0, default=None, required=
     if kind is float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise meta.error(f"expected a number, got {v!r}", key, section, index)
-        return float(v)
+        return as_float(v)
     if kind is str:
         if not isinstance(v, str) or not v.strip():
             raise meta.error(f"expected a non-empty string, got {v!r}", key, section, index)
@@ -94,6 +101,16 @@ def get_value(meta, d, key, kind, section=None, index=0, default=None, required=
                              index)
         return [s.strip() for s in v]
     return v
+
+
+def as_float(v):
+    """A TOML number as a float: an integer beyond the float range (TOML integers are
+    unbounded here) as an infinity, as ``1e309`` reads, for the range checks to refuse
+    (``float()`` raises OverflowError)."""
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
 
 
 def load_toml(path):
@@ -113,6 +130,8 @@ def load_toml(path):
         raise SurveyError("expected a survey .toml file, got a folder", path) from None
     try:
         text = raw.decode("utf-8")
+        if text.startswith("\ufeff"):      # a byte-order mark (Windows editors): as the CSVs
+            text = text[1:]
         data = plain_toml(text)
         return (tomllib.loads(text) if data is None else data), text
     except UnicodeDecodeError as e:
