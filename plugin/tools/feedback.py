@@ -46,11 +46,18 @@ def survey_exception(error):
 
 def one_line_errors(*also):
     """Decorator of a ``processAlgorithm``: a :class:`SurveyError` (the CLI's
-    one-line message naming file, row and column) and any exception of the
-    types ``also`` become a ``QgsProcessingException`` with that message, a
-    :class:`Canceled` one saying that no output was written (the sinks have
-    removed what they wrote).  No traceback reaches the user."""
-    kinds = (SurveyError,) + tuple(also)
+    one-line message naming file, row and column), a ``QgsProcessingException``
+    and any exception of the types ``also`` become a fresh
+    ``QgsProcessingException`` with that message, a :class:`Canceled` one
+    saying that no output was written (the sinks have removed what they
+    wrote).  No traceback reaches the user.
+
+    The exception is raised with no traceback into the algorithm and with the
+    call's arguments dropped: QGIS 3.22 keeps the exception of a Python
+    ``processAlgorithm`` alive, and with it every frame of its traceback, whose
+    locals hold the input and output layers (a GeoPackage layer deleted only
+    after QGIS has exited crashes the interpreter)."""
+    kinds = (SurveyError, QgsProcessingException) + tuple(also)
 
     def decorate(method):
         @functools.wraps(method)
@@ -58,10 +65,12 @@ def one_line_errors(*also):
             try:
                 return method(*args, **kwargs)
             except kinds as e:
-                raise survey_exception(e) from None
+                message = str(e)
             except Canceled:
-                raise QgsProcessingException(QCoreApplication.translate(
-                    "profileshift", "Canceled: no output written")) from None
+                message = QCoreApplication.translate("profileshift",
+                                                     "Canceled: no output written")
+            del args, kwargs
+            raise QgsProcessingException(message)
 
         return run
 

@@ -68,6 +68,19 @@ def qgis_app(qgis_profile):
 
     Processing.initialize()
     yield app
+    # Layers the tests still hold go before QGIS does: an OGR layer (a temporary
+    # output is a GeoPackage) deleted after exitQgis crashes the interpreter at
+    # exit.  Some outlive every test: an exception raised through QGIS 3.22's
+    # Processing stays referenced after it was caught (with its traceback's
+    # frames and their layers), so the layers Python owns are deleted here (sip
+    # marks their wrappers deleted).
+    import gc
+    from qgis.PyQt import sip
+    from qgis.core import QgsMapLayer
+    gc.collect()
+    for obj in gc.get_objects():
+        if isinstance(obj, QgsMapLayer) and not sip.isdeleted(obj) and sip.ispyowned(obj):
+            sip.delete(obj)
     Processing.deinitialize()
     app.exitQgis()
 
