@@ -33,9 +33,6 @@ import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-
-import survey_generator  # noqa: E402
 
 FLOOR = r"""
 import sys
@@ -99,7 +96,12 @@ def main(argv=None):
         src = os.path.join(work, f"survey_{n}")
         toml = os.path.join(src, "survey.toml")
         if not os.path.exists(toml):
-            survey_generator.write_survey(src, n)
+            # in a process of its own: Linux keeps a child's peak RSS across the
+            # exec, and a child forked from this process once it had built a
+            # survey of 4·10^6 rows counted that memory as its own (683 MB
+            # against 544 MB for the same run)
+            subprocess.run([sys.executable, os.path.join(HERE, "survey_generator.py"), src,
+                            "--profiles", str(n)], check=True, stdout=subprocess.DEVNULL)
         out = os.path.join(work, f"out_{n}")
         ours = [exe, "run", toml, "-o", out, "--format", "csv", "--no-pictures",
                 "--overwrite", "-q"]

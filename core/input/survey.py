@@ -286,11 +286,12 @@ def _profiles(meta, data, bm, bindex, bt):
     first = first_rows(codes, len(uniq))
     last = len(codes) - 1 - first_rows(codes[::-1], len(uniq), any_order=True)
     members = {p: (int(first[u]), int(last[u])) for u, p in enumerate(uniq)}
-    profiles = []
+    profiles, declared = [], set()
     for j, p in enumerate(prof_list):
         pid = get_value(meta, p, "id", str, "profile", j)
-        if any(q.id == pid for q in profiles):
+        if pid in declared:     # a set: 10^4 profiles are not compared pairwise
             raise meta.error(f"duplicate profile id '{pid}'", "id", "profile", j)
+        declared.add(pid)
         if pid not in members:
             raise meta.error(f"profile '{pid}' has no benchmarks in "
                              f"{bt.name}", "id", "profile", j)
