@@ -16,13 +16,15 @@ gpd = pytest.importorskip("geopandas")
 CRS = "EPSG:32635"
 
 
-def empty_layer(path, kind, columns, layer="t"):
-    """A GDAL-made GeoPackage table with the columns' types and no rows."""
+def empty_layer(path, kind, columns, layer="t", **options):
+    """A GDAL-made GeoPackage table with the columns' types and no rows
+    (``options``: GDAL's layer creation options)."""
     proto = {"point": shapely.Point(0, 0), "line": shapely.LineString([(0, 0), (1, 1)]),
              "polygon": shapely.Polygon([(0, 0), (1, 0), (1, 1)])}[kind]
     data = {k: np.asarray(v)[:1] for k, v in columns.items()}
     gdf = gpd.GeoDataFrame(data, geometry=[proto], crs=CRS)
-    gdf.iloc[:0].to_file(path, layer=layer, driver="GPKG", engine="pyogrio")
+    gdf.iloc[:0].to_file(path, layer=layer, driver="GPKG", engine="pyogrio",
+                         layer_options=options or None)
 
 
 def sample(n, kind, seed=0):
@@ -275,3 +277,78 @@ def test_an_empty_layer_is_filled_with_nothing(tmp_path, kind, shape):
     assert con.execute("SELECT count(*) FROM sqlite_master WHERE type='trigger' AND "
                        "tbl_name='t'").fetchone()[0] >= 2
     con.close()
+
+
+def _table_dump(path):
+    con = sqlite3.connect(path)
+    try:
+        assert con.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+        names = [r[1] for r in con.execute("PRAGMA table_info(t)")]
+        rows = con.execute("SELECT %s FROM t ORDER BY fid" % ", ".join(
+            "typeof(%s), %s" % (c, c) for c in names)).fetchall()
+        meta = con.execute("SELECT min_x, min_y, max_x, max_y FROM gpkg_contents WHERE "
+                           "table_name = 't'").fetchall()
+        meta += con.execute("SELECT feature_count FROM gpkg_ogr_contents WHERE "
+                            "table_name = 't'").fetchall()
+        meta += con.execute("SELECT seq FROM sqlite_sequence WHERE name = 't'").fetchall()
+        return rows, meta
+    finally:
+        con.close()
+
+
+@pytest.mark.parametrize("kind,n", [("point", 5000), ("line", 700), ("polygon", 60),
+                                    ("point", 4)])
+def test_direct_pages_are_the_insert(tmp_path, kind, n, monkeypatch):
+    """``direct``: the rows written as pages are, column by column and
+    storage class by storage class, what the INSERT stores; the extent, GDAL's
+    count and the AUTOINCREMENT sequence too; GDAL reads the same layer."""
+    cols, coords = sample(n, kind)
+    cols["masked"] = np.ma.array(np.arange(n) * 1.5, mask=np.arange(n) % 4 == 1)
+    cols["big"] = np.arange(n, dtype=np.int64) * (2 ** 40) - 2 ** 62
+    files = {}
+    for direct in (False, True):
+        path = files[direct] = str(tmp_path / ("d%d.gpkg" % direct))
+        empty_layer(path, kind, {k: np.asarray(v) for k, v in cols.items()},
+                    SPATIAL_INDEX="NO")
+        with monkeypatch.context() as m:
+            if direct:   # the pages, not a fallback to the INSERT
+                m.setattr(gpkg_fill, "_insert_rows", None)
+            gpkg_fill.fill_feature_table(path, "t", cols, list(cols), coords, kind,
+                                         direct=direct)
+    want, got = _table_dump(files[False]), _table_dump(files[True])
+    assert len(got[0]) == n and got == want
+    a = pyogrio.read_dataframe(files[False], layer="t", fid_as_index=True)
+    b = pyogrio.read_dataframe(files[True], layer="t", fid_as_index=True)
+    assert a.drop(columns="geometry").equals(b.drop(columns="geometry"))
+    assert list(a.geometry.to_wkb()) == list(b.geometry.to_wkb())
+    # and GDAL can go on editing the layer
+    b = b.iloc[:1]
+    pyogrio.write_dataframe(b, files[True], layer="t", append=True)
+    assert pyogrio.read_info(files[True], layer="t")["features"] == n + 1
+
+
+def test_direct_falls_back_to_the_insert_where_pages_would_differ(tmp_path, monkeypatch):
+    """A spatial index, a number into a text column, a text with NUL: the
+    INSERT is used (same rows as without ``direct``)."""
+    n = 300
+    cols, coords = sample(n, "point")
+    cases = {
+        "rtree": (cols, cols, {}),
+        "number as text": (dict(cols, dX_mm=np.array(["x"] * n, dtype=object)), cols,
+                           dict(SPATIAL_INDEX="NO")),
+        "nul": (cols, dict(cols, note=np.array(["a\x00b"] * n, dtype=object)),
+                dict(SPATIAL_INDEX="NO")),
+    }
+    calls = []
+    real = gpkg_fill._insert_rows
+    monkeypatch.setattr(gpkg_fill, "_insert_rows", lambda *a: calls.append(1) or real(*a))
+    for what, (proto, values, options) in cases.items():
+        dumps = []
+        for direct in (False, True):
+            path = str(tmp_path / ("%s%d.gpkg" % (what.replace(" ", "_"), direct)))
+            empty_layer(path, "point", proto, **options)
+            gpkg_fill.fill_feature_table(path, "t", values, list(values), coords, "point",
+                                         direct=direct)
+            dumps.append(_table_dump(path))
+        assert dumps[0] == dumps[1], what
+    assert len(calls) == 2 * len(cases)

@@ -21,6 +21,13 @@ What a GeoPackage 1.2/1.3 reader expects of the filled table, and what is done:
 * ``gpkg_contents`` gets the extent and ``last_change``; GDAL's
   ``gpkg_ogr_contents`` (if present) the feature count.
 
+With ``direct`` (a file the caller made and nobody has open: the plugin's
+temporary outputs) the rows are not INSERTed but written as the table's pages
+by :mod:`.sqlite_pages`, where that stores exactly what the INSERT would (no
+index or spatial index on the table, values of the columns' affinities, no
+row needing an overflow page); ``sqlite_sequence`` is then set as the INSERT
+would have set it, and the triggers are left alone (no row went through them).
+
 Examples
 --------
 >>> import numpy as np
@@ -33,7 +40,9 @@ import sqlite3
 
 import numpy as np
 
-__all__ = ["wkb_records", "geometry_blobs", "sql_values", "feature_table", "fill_feature_table",
+from . import sqlite_pages
+
+__all__ = ["wkb_records", "geometry_records", "geometry_blobs", "sql_values", "feature_table", "fill_feature_table",
            "GpkgFillError"]
 
 KINDS = {"point": 1, "line": 2, "polygon": 3}
@@ -71,8 +80,8 @@ def wkb_records(coords, kind, header=()):
     return arr
 
 
-def geometry_blobs(coords, kind, srs_id):
-    """GeoPackage geometry blobs of core coordinate arrays.
+def geometry_records(coords, kind, srs_id):
+    """GeoPackage geometry blobs of core coordinate arrays, as one record array.
 
     Parameters
     ----------
@@ -80,6 +89,43 @@ def geometry_blobs(coords, kind, srs_id):
     kind : {'point', 'line', 'polygon'}
     srs_id : int
         ``gpkg_spatial_ref_sys.srs_id`` of the table's geometry column.
+
+    Returns
+    -------
+    records : ndarray, structured, [n]
+        One blob each (``records.dtype.itemsize`` bytes).
+    ok : ndarray of bool, [n]
+        False where a coordinate is not finite (a NULL geometry).
+    envelopes : ndarray, [n, 4]
+        minx, maxx, miny, maxy of each geometry (NaN for NULL ones), m.
+    """
+    coords = np.asarray(coords, float)
+    n = coords.shape[0]
+    xy = coords.reshape(n, -1, 2)
+    ok = np.isfinite(xy).all(axis=(1, 2)) if n else np.zeros(0, bool)
+    env = np.full((n, 4), np.nan)
+    every = bool(ok.all())
+    rows = slice(None) if every else ok   # all rows: views, no copies of the coordinates
+    if n:
+        env[rows, 0], env[rows, 1] = xy[rows, :, 0].min(axis=1), xy[rows, :, 0].max(axis=1)
+        env[rows, 2], env[rows, 3] = xy[rows, :, 1].min(axis=1), xy[rows, :, 1].max(axis=1)
+    header = [("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs_id", "<i4")]
+    if kind != "point":
+        header.append(("envelope", "<f8", (4,)))
+    arr = wkb_records(coords if every else np.where(np.isfinite(coords), coords, 0.0), kind,
+                      header)
+    arr["magic"] = b"GP"
+    arr["flags"] = 0x01 if kind == "point" else 0x03   # little endian; envelope xy or none
+    arr["srs_id"] = srs_id
+    if kind != "point":
+        arr["envelope"] = np.nan_to_num(env)
+    return arr, ok, env
+
+
+def geometry_blobs(coords, kind, srs_id):
+    """GeoPackage geometry blobs of core coordinate arrays, one a row.
+
+    Parameters are those of :func:`geometry_records`.
 
     Returns
     -------
@@ -92,23 +138,7 @@ def geometry_blobs(coords, kind, srs_id):
     n = coords.shape[0]
     if n == 0:
         return [], np.zeros((0, 4))
-    xy = coords.reshape(n, -1, 2)
-    ok = np.isfinite(xy).all(axis=(1, 2)) if n else np.zeros(0, bool)
-    env = np.full((n, 4), np.nan)
-    every = bool(ok.all())
-    rows = slice(None) if every else ok   # all rows: views, no copies of the coordinates
-    env[rows, 0], env[rows, 1] = xy[rows, :, 0].min(axis=1), xy[rows, :, 0].max(axis=1)
-    env[rows, 2], env[rows, 3] = xy[rows, :, 1].min(axis=1), xy[rows, :, 1].max(axis=1)
-    header = [("magic", "S2"), ("version", "u1"), ("flags", "u1"), ("srs_id", "<i4")]
-    if kind != "point":
-        header.append(("envelope", "<f8", (4,)))
-    arr = wkb_records(coords if every else np.where(np.isfinite(coords), coords, 0.0), kind,
-                      header)
-    arr["magic"] = b"GP"
-    arr["flags"] = 0x01 if kind == "point" else 0x03   # little endian; envelope xy or none
-    arr["srs_id"] = srs_id
-    if kind != "point":
-        arr["envelope"] = np.nan_to_num(env)
+    arr, ok, env = geometry_records(coords, kind, srs_id)
     # bytearrays: Python's sqlite3 binds them directly, bytes go through its
     # adaptation look-ups first (about twice the cost per blob)
     buf, size = bytearray(arr), arr.dtype.itemsize
@@ -339,7 +369,8 @@ def feature_table(path, layer_name=None):
     return names[0]
 
 
-def fill_feature_table(path, table, columns, names, coords, kind, progress=None):
+def fill_feature_table(path, table, columns, names, coords, kind, progress=None,
+                       direct=False):
     """Insert every row into the empty feature table ``table`` of ``path``.
 
     Parameters
@@ -360,6 +391,11 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
     progress : callable(fraction) or None
         Called after each chunk; an exception it raises (a cancel) rolls the
         whole insert back and propagates.
+    direct : bool
+        The caller made ``path`` and nobody has it open: where the table
+        allows (no index, no spatial index, values that SQLite would store
+        as given), the rows are written as pages by :mod:`.sqlite_pages`,
+        several times faster than an ``INSERT``; else they are inserted.
 
     Raises
     ------
@@ -369,30 +405,38 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
     """
     coords = np.asarray(coords, float)
     n = coords.shape[0]
+    paged = _write_pages(path, table, columns, names, coords, kind, progress) \
+        if direct and n else None
     con = sqlite3.connect(path, isolation_level=None)
     try:
         gcol, srs_id, pk = _table_layout(con, path, table, names)
         con.execute("BEGIN IMMEDIATE")
         try:
-            if con.execute("SELECT count(*) FROM %s" % _quote(table)).fetchone()[0]:
+            if paged is None and con.execute("SELECT count(*) FROM %s" % _quote(table)
+                                             ).fetchone()[0]:   # (pages: checked there)
                 raise GpkgFillError("table %r is not empty" % table)
             triggers = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'trigger'"
                                    " AND lower(tbl_name) = lower(?)", (table,)).fetchall()
             rtree = "rtree_%s_%s" % (table, gcol)
             has_rtree = con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
                                     "lower(name) = lower(?)", (rtree,)).fetchone() is not None
-            for name, _ in triggers:
-                con.execute("DROP TRIGGER %s" % _quote(name))
-            blobs, env = geometry_blobs(coords, kind, srs_id)
-            binding = _bindings(con, columns, names, n)
-            _insert_rows(con, table, [pk, gcol] + list(names), binding, blobs, progress)
+            if paged is None:
+                for name, _ in triggers:
+                    con.execute("DROP TRIGGER %s" % _quote(name))
+                blobs, env = geometry_blobs(coords, kind, srs_id)
+                binding = _bindings(con, columns, names, n)
+                _insert_rows(con, table, [pk, gcol] + list(names), binding, blobs, progress)
+            else:
+                env = paged
+                _set_sequence(con, table, n)
             ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
             if has_rtree and ok.any():
                 idx = np.flatnonzero(ok)
                 _write_rtree(con, rtree, idx + 1, env[idx])
             _update_contents(con, table, env, ok, n)
-            for _, trigger_sql in triggers:
-                con.execute(trigger_sql)
+            if paged is None:
+                for _, trigger_sql in triggers:
+                    con.execute(trigger_sql)
             con.execute("COMMIT")
         except BaseException:
             con.execute("ROLLBACK")
@@ -402,6 +446,99 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None)
     if progress is not None:
         progress(1.0)
     return n
+
+
+def _affinity(declared):
+    """SQLite's column affinity of a declared type (its datatype rules 3.1)."""
+    t = (declared or "").upper()
+    if "INT" in t:
+        return "INTEGER"
+    if "CHAR" in t or "CLOB" in t or "TEXT" in t:
+        return "TEXT"
+    if "BLOB" in t or not t:
+        return "BLOB"
+    if "REAL" in t or "FLOA" in t or "DOUB" in t:
+        return "REAL"
+    return "NUMERIC"
+
+
+def _page_column(a, affinity, n):
+    """One attribute column for :mod:`.sqlite_pages`, stored as an INSERT of
+    :func:`_binding`'s values would store it under ``affinity``; raises
+    :class:`.sqlite_pages.PagesDeclined` where SQLite would convert them
+    (a number into a TEXT column, a real into an INTEGER one, ...)."""
+    mask = np.ma.getmaskarray(a) if np.ma.isMaskedArray(a) else None
+    a = np.asarray(np.ma.getdata(a))
+    if len(a) != n:
+        raise sqlite_pages.PagesDeclined("a column of %d rows for %d features" % (len(a), n))
+    if a.dtype.kind == "f" and affinity in ("REAL", "BLOB"):
+        return sqlite_pages.real_column(a, mask)
+    if a.dtype.kind in "iub" and affinity in ("INTEGER", "NUMERIC", "BLOB"):
+        return sqlite_pages.integer_column(a, mask)
+    if a.dtype.kind in "iu" and affinity == "REAL":
+        return sqlite_pages.real_column(a.astype(float), mask)
+    if a.dtype.kind not in "fiub" and affinity in ("TEXT", "BLOB"):
+        cells = sql_values(a)
+        if mask is not None:
+            for i in np.flatnonzero(mask).tolist():
+                cells[i] = None
+        return sqlite_pages.text_column(cells)
+    raise sqlite_pages.PagesDeclined("%s values in a column of %s affinity" % (a.dtype, affinity))
+
+
+def _write_pages(path, table, columns, names, coords, kind, progress):
+    """The rows as pages of the empty ``table`` (:func:`fill_feature_table`'s
+    ``direct``): the geometries' envelopes, or None where the table or the
+    values are not ones :mod:`.sqlite_pages` writes (nothing written then)."""
+    con = sqlite3.connect("file:%s?mode=ro" % path, uri=True)
+    try:
+        gcol, srs_id, pk = _table_layout(con, path, table, names)
+        info = con.execute("PRAGMA table_info(%s)" % _quote(table)).fetchall()
+        root, sql = con.execute("SELECT rootpage, sql FROM sqlite_master WHERE type = 'table'"
+                                " AND lower(name) = lower(?)", (table,)).fetchone()
+        others = con.execute(
+            "SELECT count(*) FROM sqlite_master WHERE (type = 'index' AND lower(tbl_name) = "
+            "lower(?)) OR (type = 'table' AND lower(name) = lower(?))",
+            (table, "rtree_%s_%s" % (table, gcol))).fetchone()[0]
+    except sqlite3.Error:
+        return None
+    finally:
+        con.close()
+    if others or "WITHOUT ROWID" in sql.upper():
+        return None
+    n = len(coords)
+    wanted = {c.lower(): c for c in names}
+    geom, ok, env = geometry_records(coords, kind, srs_id)
+    try:
+        cols = []
+        for _, name, declared, notnull, default, is_pk in info:
+            if name == pk:
+                cols.append(sqlite_pages.null_column(n))    # the rowid itself
+            elif name == gcol:
+                cols.append(sqlite_pages.blob_column(
+                    geom.view(np.uint8).reshape(n, geom.dtype.itemsize), ~ok))
+            elif name.lower() in wanted:
+                cols.append(_page_column(columns[wanted[name.lower()]], _affinity(declared), n))
+            elif default is None and not notnull:
+                cols.append(sqlite_pages.null_column(n))
+            else:
+                return None
+        sqlite_pages.append_to_empty_table(
+            path, root, cols, n, None if progress is None else (lambda f: progress(0.9 * f)))
+    except sqlite_pages.PagesDeclined:
+        return None
+    return env
+
+
+def _set_sequence(con, table, n):
+    """``sqlite_sequence`` of an AUTOINCREMENT ``table`` after rows 1..n were
+    written as pages (an INSERT would have set it)."""
+    row = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'table' AND "
+                      "lower(name) = lower(?)", (table,)).fetchone()
+    if row is None or "AUTOINCREMENT" not in (row[1] or "").upper():
+        return
+    if con.execute("UPDATE sqlite_sequence SET seq = ? WHERE name = ?", (n, row[0])).rowcount == 0:
+        con.execute("INSERT INTO sqlite_sequence (name, seq) VALUES (?, ?)", (row[0], n))
 
 
 def _table_layout(con, path, table, names):

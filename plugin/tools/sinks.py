@@ -4,9 +4,10 @@ and discarded (files removed) when the user cancels.
 * A GeoPackage file destination is filled by ``core.outputs.gpkg_fill`` once
   QGIS has created the table (same table, CRS, fields and spatial index as its
   own sink writes).
-* A temporary output (the dialog's default) is filled the same way in a
-  GeoPackage in QGIS's temporary processing folder, and that GeoPackage layer
-  takes the place of the sink's memory layer.  QGIS counts it as temporary
+* A temporary output (the dialog's default) becomes a GeoPackage in QGIS's
+  temporary processing folder, whose table is written as SQLite pages
+  (``gpkg_fill``'s ``direct``: no INSERT, no spatial index), and that
+  GeoPackage layer takes the place of the sink's memory layer.  QGIS counts it as temporary
   (``QgsMapLayer.isTemporary``, as a memory layer) and removes the folder when
   it exits, as for the temporary files of its GDAL algorithms.  Copying it
   into a memory layer (``materialize``) took longer than filling it.  Where
@@ -265,7 +266,7 @@ def write_temporary_layer(sinks, key, layer, fields, columns, names, coords, kin
     sinks.new_files.append(path)   # removed again on cancel
     try:
         gpkg_fill.fill_feature_table(path, table, columns, names, coords, kind,
-                                     progress_callback(feedback, lo, hi))
+                                     progress_callback(feedback, lo, hi), direct=True)
     except (sqlite3.Error, gpkg_fill.GpkgFillError):
         _remove_files(path)
         return False
