@@ -18,6 +18,7 @@ pyproj, so both reduce with the same k.
 """
 
 import re
+import struct
 
 import numpy as np
 from qgis.core import (
@@ -26,6 +27,7 @@ from qgis.core import (
     QgsCoordinateTransform,
     QgsCsException,
     QgsEllipsoidUtils,
+    QgsGeometry,
     QgsPointXY,
     QgsProcessingException,
     QgsProject,
@@ -33,6 +35,7 @@ from qgis.core import (
 )
 
 from ...core.input import gridscale
+from ...core.outputs import gpkg_fill
 from ...core.input.errors import SurveyError
 
 __all__ = ["crs_label", "crs_from_definition", "crs_kind", "is_local_grid",
@@ -195,6 +198,36 @@ def _ellipsoid(crs):
 
 
 def _transform_points(tr, X, Y, what):
+    """Points (X, Y) through the transform ``tr``: [n, 2]; all of them in one
+    multipoint geometry (one PROJ call), point by point where that fails, to
+    name the point that cannot be transformed."""
+    X, Y = np.asarray(X, float), np.asarray(Y, float)
+    if len(X) > 1:
+        points = gpkg_fill.wkb_records(np.column_stack([X, Y]), "point")
+        geom = QgsGeometry()
+        geom.fromWkb(struct.pack("<BII", 1, 4, len(X)) + points.tobytes())   # MultiPoint
+        try:
+            if geom.transform(tr) == 0:
+                out = _multipoint_xy(bytes(geom.asWkb()), len(X))
+                if out is not None and np.isfinite(out).all():
+                    return out
+        except QgsCsException:
+            pass
+    return _transform_each(tr, X, Y, what)
+
+
+def _multipoint_xy(wkb, n):
+    """[n, 2] coordinates of a little-endian 2D multipoint WKB, or None."""
+    rec = np.dtype([("bo", "u1"), ("t", "<u4"), ("xy", "<f8", (2,))])
+    if len(wkb) != 9 + n * rec.itemsize or wkb[0] != 1:
+        return None
+    pts = np.frombuffer(wkb, rec, n, 9)
+    if not ((pts["bo"] == 1) & (pts["t"] == 1)).all():
+        return None
+    return pts["xy"].copy()
+
+
+def _transform_each(tr, X, Y, what):
     out = np.empty((len(X), 2))
     for i in range(len(X)):
         try:

@@ -65,8 +65,14 @@ def both(run_algorithm, tmp_path_factory):
     files = {k: str(folder / ("%s.gpkg" % k.lower())) for k in KEYS}
     out_file = run_algorithm("benchmarkshifts", shift_parameters(EXAGGERATION=500.0,
                                                                  GRID_SCALE=1.0, **files))
-    out_mem = run_algorithm("benchmarkshifts", shift_parameters(EXAGGERATION=500.0,
-                                                                GRID_SCALE=1.0))
+    import importlib
+    fill = importlib.import_module(PLUGIN_NAME + ".core.outputs.gpkg_fill")
+    insert, fill._insert_rows = fill._insert_rows, None   # temporary outputs: no INSERT,
+    try:                                                  # their rows written as pages
+        out_mem = run_algorithm("benchmarkshifts", shift_parameters(EXAGGERATION=500.0,
+                                                                    GRID_SCALE=1.0))
+    finally:
+        fill._insert_rows = insert
     return files, out_file, out_mem
 
 
@@ -115,6 +121,7 @@ def test_temporary_outputs_are_temporary_geopackages_equal_to_the_feature_sink(
     _assert_same_layer(layer, ref)
     con = sqlite3.connect(path)   # a GeoPackage whose contents table knows the extent
     try:
+        assert con.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
         box = con.execute("SELECT min_x, min_y, max_x, max_y FROM gpkg_contents").fetchone()
     finally:
         con.close()
@@ -218,3 +225,35 @@ def test_destination_parsing_and_the_provider_fallback(tmp_path):
     assert got["id"] == ["a", "b", "c"] and got["v"] == [1.5, None, 3.0] and got["k"] == [1, 2, 3]
     g = [f.geometry() for f in layer.getFeatures()]
     assert g[0].asPoint() == QgsPointXY(1, 2) and g[2].isNull()
+
+
+def test_temporary_outputs_take_edits_in_qgis(run_algorithm):
+    """The pages of a temporary output are SQLite's own from then on: QGIS adds,
+    changes and deletes features through an edit session, and GDAL's count,
+    the AUTOINCREMENT fid and the file stay right."""
+    layer = run_algorithm("benchmarkshifts", shift_parameters(GRID_SCALE=1.0))["OUTPUT"]
+    path = layer.source().split("|")[0]
+    n = layer.featureCount()
+    ids = sorted(f.id() for f in layer.getFeatures())
+    assert ids == list(range(1, n + 1))
+    field = layer.fields().indexOf("dX_mm")
+    assert layer.startEditing()
+    f = QgsFeature(layer.fields())
+    f.setAttribute("id", "NEW")
+    f.setGeometry(QgsGeometry.fromPointXY(QgsPointXY(350000.0, 5420000.0)))
+    assert layer.addFeature(f)
+    assert layer.changeAttributeValue(ids[1], field, 12.5)
+    assert layer.deleteFeature(ids[0])
+    assert layer.commitChanges(), layer.commitErrors()
+    assert layer.featureCount() == n
+    new = [g for g in layer.getFeatures() if g["id"] == "NEW"]
+    assert len(new) == 1 and new[0].id() == n + 1
+    assert layer.getFeature(ids[1])["dX_mm"] == 12.5
+    con = sqlite3.connect(path)
+    try:
+        assert con.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+        table = con.execute("SELECT table_name FROM gpkg_contents").fetchone()[0]
+        assert con.execute("SELECT feature_count FROM gpkg_ogr_contents").fetchone()[0] == n
+        assert con.execute('SELECT count(*) FROM "%s"' % table).fetchone()[0] == n
+    finally:
+        con.close()
