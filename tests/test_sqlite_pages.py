@@ -228,3 +228,22 @@ def test_a_cancel_leaves_the_database_as_it_was(tmp_path):
         paged(path, root, rows_of(n), n, progress)
     assert len(seen) >= 3 and file_bytes(path) == before
     assert content(path) == []
+
+
+def test_constant_and_all_null_text_columns(tmp_path):
+    n = 3000
+    path, ref = str(tmp_path / "c.db"), str(tmp_path / "r.db")
+    schema = "CREATE TABLE t (fid INTEGER PRIMARY KEY, s TEXT, u TEXT, v TEXT)"
+    root = new_table(path, schema=schema)
+    new_table(ref, schema=schema)
+    s, u, v = ["EPSG:32635"] * n, [None] * n, ["δ"] * n
+    sp.append_to_empty_table(path, root, [sp.null_column(n), sp.text_column(s),
+                                          sp.text_column(u), sp.text_column(v)], n)
+    con = sqlite3.connect(ref)
+    con.executemany("INSERT INTO t VALUES (?, ?, ?, ?)", zip(range(1, n + 1), s, u, v))
+    con.commit()
+    con.close()
+    q = "SELECT fid, typeof(s), s, typeof(u), u, v FROM t ORDER BY fid"
+    got, want = [sqlite3.connect(p).execute(q).fetchall() for p in (path, ref)]
+    assert got == want and len(got) == n
+    assert sqlite3.connect(path).execute("PRAGMA integrity_check").fetchall() == [("ok",)]

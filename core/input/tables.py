@@ -11,11 +11,15 @@ naming the table, the row and the column.
 import csv
 import itertools
 import math
+import re
 import warnings
 
 import numpy as np
 
 from .errors import SurveyError
+
+# white space at the start or the end of a label in NUL-joined labels
+_EDGE_SPACE = re.compile(r"(?:^|\x00)\s|\s(?:\x00|$)")
 
 __all__ = ["RawTable", "TextCodes", "factorize", "groups", "groups_of", "first_rows",
            "lookup_codes", "read_csv_table"]
@@ -315,7 +319,15 @@ class RawTable:
         return np.array(out, dtype=object)
 
     def _stripped_labels(self, codes, column, required):
-        labels = ["" if v is None else v.strip() for v in codes.labels]
+        labels = codes.labels
+        try:
+            joined = "\x00".join(labels)
+        except TypeError:   # None among them
+            joined = None
+        if joined is None or _EDGE_SPACE.search(joined):
+            labels = ["" if v is None else v.strip() for v in labels]
+        else:
+            labels = list(labels)   # (nothing to strip: one search instead of a strip a label)
         if required and "" in labels:
             empty = [k for k, v in enumerate(labels) if v == ""]
             hit = np.flatnonzero(np.isin(codes.codes, empty))

@@ -123,6 +123,14 @@ def text_column(cells):
     n = len(cells)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros((0, 0), np.uint8), None
+    if cells.count(cells[0]) == n:                     # one value in every row
+        if cells[0] is None:
+            return null_column(n)
+        data = np.frombuffer(cells[0].encode("utf-8"), np.uint8)
+        if not data.all():
+            raise PagesDeclined("a text with a NUL character")
+        return (np.full(n, 2 * len(data) + 13, np.int64),
+                np.broadcast_to(data, (n, len(data))), None)
     null = None
     try:
         joined = "\x00".join(cells)                      # NUL: the cells' boundaries
@@ -157,11 +165,21 @@ def blob_column(body, null=None):
     return np.where(null, 0, 2 * size + 12), body, np.where(null, 0, size)
 
 
-def _interleave(pieces, n):
+def _scratch(scratch, key, shape, dtype):
+    """An array of ``shape`` in a buffer kept in ``scratch`` from one chunk to
+    the next (fresh megabytes cost more in page faults than in filling)."""
+    size = int(np.prod(shape))
+    buf = scratch.get(key)
+    if buf is None or buf.size < size or buf.dtype != dtype:
+        buf = scratch[key] = np.empty(size, dtype)
+    return buf[:size].reshape(shape)
+
+
+def _interleave(pieces, n, scratch):
     """Row by row concatenation of ``pieces`` ([n, w] uint8 and lengths or
     None): (flat uint8, bytes per row)."""
     width = sum(m.shape[1] for m, _ in pieces)
-    whole = np.empty((n, width), np.uint8)
+    whole = _scratch(scratch, "whole", (n, width), np.uint8)
     keep = None
     total = np.zeros(n, np.int64)
     col = 0
@@ -172,7 +190,8 @@ def _interleave(pieces, n):
             total += w
         else:
             if keep is None:
-                keep = np.ones((n, width), bool)
+                keep = _scratch(scratch, "keep", (n, width), bool)
+                keep.fill(True)
             keep[:, col:col + w] = np.arange(w) < lengths[:, None]
             total += lengths
         col += w
@@ -184,33 +203,56 @@ def _varint_piece(v):
     return m, (None if (widths == m.shape[1]).all() else widths)
 
 
-def _cells(columns, rowids, usable):
-    """Table leaf cells of the rows ``rowids`` (records of ``columns``)."""
+def _record_pieces(columns):
+    """The record parts of all rows: (serial types as varints, runs of
+    fixed-width ones joined in one block; the values), each a list of
+    ([n, w] uint8, lengths or None)."""
+    serials, run = [], []
+    for serial, _, _ in columns:
+        m, widths = _varint_piece(serial)
+        if widths is None:
+            run.append(m)
+            continue
+        if run:
+            serials.append((np.hstack(run), None))
+            run = []
+        serials.append((m, widths))
+    if run:
+        serials.append((np.hstack(run), None))
+    return serials, [(values, lengths) for _, values, lengths in columns]
+
+
+def _row_bytes(pieces, n):
+    return sum((np.full(n, m.shape[1]) if w is None else w) for m, w in pieces)
+
+
+def _cells(serials, bodies, rowids, usable, scratch):
+    """Table leaf cells of the rows ``rowids`` (records of these pieces)."""
     n = len(rowids)
-    serials = [_varint_piece(s) for s, _, _ in columns]
-    head = sum((np.full(n, m.shape[1]) if w is None else w) for m, w in serials)
+    head = _row_bytes(serials, n)
     head = head + np.where(head + 1 < 128, 1, 2)      # the header's size counts itself
     if n and int(head.max()) >= 16384:
         raise PagesDeclined("a record header beyond 16 kB")
-    bodies = [(b, lengths) for _, b, lengths in columns]
-    payload = head + sum((np.full(n, b.shape[1]) if ln is None else ln) for b, ln in bodies)
+    payload = head + _row_bytes(bodies, n)
     if n and int(payload.max()) > usable - 35:
         raise PagesDeclined("a row of %d bytes would need an overflow page" % payload.max())
     pieces = [_varint_piece(payload), _varint_piece(rowids), _varint_piece(head)]
-    return _interleave(pieces + serials + bodies, n)
+    return _interleave(pieces + serials + bodies, n, scratch)
 
 
-def leaf_pages(columns, rowids, page_size):
-    """Rows ``rowids`` (consecutive) of ``columns`` as table leaf pages.
+def leaf_pages(serials, bodies, rowids, page_size, scratch=None):
+    """Rows ``rowids`` (consecutive) as table leaf pages.
 
     Parameters
     ----------
-    columns : list of (serial, values, lengths)
-        One per table column, in the table's order (see :func:`real_column`
-        and the others), sliced to these rows.
+    serials, bodies : list of ([k, w] uint8, lengths [k] or None)
+        The rows' serial types and values (see :func:`_record_pieces`).
     rowids : ndarray of int64, [k]
     page_size : int
         Bytes of a page, all usable (no reserved bytes).
+    scratch : dict or None
+        Buffers reused from one call to the next (the returned pages are one
+        of them: valid until the next call with the same ``scratch``).
 
     Returns
     -------
@@ -219,7 +261,8 @@ def leaf_pages(columns, rowids, page_size):
     last : ndarray of int64, [L]
         The largest rowid on each page.
     """
-    cells, size = _cells(columns, rowids, page_size)
+    scratch = {} if scratch is None else scratch
+    cells, size = _cells(serials, bodies, rowids, page_size, scratch)
     offsets = np.zeros(len(size) + 1, np.int64)
     np.cumsum(size, out=offsets[1:])
     n = len(size)
@@ -232,7 +275,8 @@ def leaf_pages(columns, rowids, page_size):
     starts = np.array(starts, np.int64)
     count = np.diff(starts)
     lo, hi = offsets[starts[:-1]], offsets[starts[1:]]
-    pages = np.zeros((len(count), page_size), np.uint8)
+    pages = _scratch(scratch, "pages", (len(count), page_size), np.uint8)
+    pages.fill(0)
     for p, (a, b) in enumerate(zip(lo.tolist(), hi.tolist())):
         pages[p, page_size - (b - a):] = cells[a:b]
     content = page_size - (hi - lo)
@@ -251,20 +295,22 @@ def leaf_pages(columns, rowids, page_size):
 def _interior_page(children, keys, page_size):
     """One interior page: cells (child, key) for all but the last child,
     which goes in the header."""
-    kv, kw = varints(keys[:-1])
-    cells = [struct.pack(">I", c) + bytes(kv[i, :kw[i]])
-             for i, c in enumerate(children[:-1].tolist())]
-    page = bytearray(page_size)
-    end = page_size
-    pointers = []
-    for c in cells:
-        end -= len(c)
-        page[end:end + len(c)] = c
-        pointers.append(end)
-    page[0] = 5
-    struct.pack_into(">HHHBI", page, 1, 0, len(cells), end, 0, int(children[-1]))
-    struct.pack_into(">%dH" % len(pointers), page, 12, *pointers)
-    return bytes(page)
+    k = len(children) - 1
+    child = np.asarray(children[:-1], ">u4").view(np.uint8).reshape(k, 4)
+    key, widths = varints(keys[:-1])
+    whole = np.concatenate([child, key], axis=1)
+    cells = whole[np.arange(whole.shape[1]) < 4 + widths[:, None]]
+    size = 4 + widths
+    end = page_size - int(size.sum())
+    page = np.zeros(page_size, np.uint8)
+    page[end:] = cells
+    pointers = end + np.cumsum(size) - size
+    page[12:12 + 2 * k] = pointers.astype(">u2").view(np.uint8)
+    head = bytearray(12)
+    head[0] = 5
+    struct.pack_into(">HHHBI", head, 1, 0, k, end, 0, int(children[-1]))
+    page[:12] = np.frombuffer(bytes(head), np.uint8)
+    return page.tobytes()
 
 
 def _interior_groups(keys, page_size):
@@ -381,13 +427,17 @@ def _write_pages(f, columns, n, page_size, count, progress):
     """Append the leaf and interior pages after page ``count``: (root page,
     new page count)."""
     f.seek(count * page_size)
-    written, last = 0, []
+    written, last, scratch = 0, [], {}
+    serials, bodies = _record_pieces(columns)
+
+    def rows(pieces, start, stop):
+        return [(m[start:stop], None if ln is None else ln[start:stop]) for m, ln in pieces]
+
     for start in range(0, n, CHUNK):
         stop = min(n, start + CHUNK)
-        part = [(s[start:stop], v[start:stop], None if ln is None else ln[start:stop])
-                for s, v, ln in columns]
-        pages, keys = leaf_pages(part, np.arange(start + 1, stop + 1, dtype=np.int64),
-                                 page_size)
+        pages, keys = leaf_pages(rows(serials, start, stop), rows(bodies, start, stop),
+                                 np.arange(start + 1, stop + 1, dtype=np.int64), page_size,
+                                 scratch)
         if written == 0 and stop == n and len(pages) == 1:
             return pages[0].tobytes(), count            # one leaf: the root itself
         f.write(pages.data)
