@@ -182,6 +182,7 @@ def _coded(cells, split=1):
 TEXTS = {"id": [" B1", "B2 ", "B1", "B3", "B2"], "s": ["a", None, "", " c ", "a"],
          "u": ["Ä1 ", "名前", " Ä1", "x", "名前"], "blank": ["  ", "  ", "", None, "q"],
          "clean": ["B1", "B 2", "B1", "x\ty", "名前"],                  # nothing to strip
+         "ascii_clean": ["B1", "B2", "B1", "x-y", "z"],                 # no white space
          "unicode_space": ["\u3000a", "b\xa0", "a", "\x1fc", "d"]}
 
 

@@ -11,15 +11,14 @@ naming the table, the row and the column.
 import csv
 import itertools
 import math
-import re
 import warnings
 
 import numpy as np
 
 from .errors import SurveyError
 
-# white space at the start or the end of a label in NUL-joined labels
-_EDGE_SPACE = re.compile(r"(?:^|\x00)\s|\s(?:\x00|$)")
+# the ASCII characters str.strip() removes
+_ASCII_SPACE = tuple(c for c in map(chr, range(128)) if c.isspace())
 
 __all__ = ["RawTable", "TextCodes", "factorize", "groups", "groups_of", "first_rows",
            "lookup_codes", "read_csv_table"]
@@ -321,13 +320,13 @@ class RawTable:
     def _stripped_labels(self, codes, column, required):
         labels = codes.labels
         try:
-            joined = "\x00".join(labels)
+            joined = "".join(labels)
         except TypeError:   # None among them
             joined = None
-        if joined is None or _EDGE_SPACE.search(joined):
+        if joined is None or not joined.isascii() or any(c in joined for c in _ASCII_SPACE):
             labels = ["" if v is None else v.strip() for v in labels]
         else:
-            labels = list(labels)   # (nothing to strip: one search instead of a strip a label)
+            labels = list(labels)   # no white space at all: nothing to strip
         if required and "" in labels:
             empty = [k for k, v in enumerate(labels) if v == ""]
             hit = np.flatnonzero(np.isin(codes.codes, empty))
