@@ -183,7 +183,7 @@ def _interleave(pieces, n, scratch):
     keep = None
     total = np.zeros(n, np.int64)
     col = 0
-    for m, lengths in pieces:
+    for m, lengths in _words(pieces, n, scratch):
         w = m.shape[1]
         whole[:, col:col + w] = m
         if lengths is None:
@@ -196,6 +196,33 @@ def _interleave(pieces, n, scratch):
             total += lengths
         col += w
     return (whole.ravel() if keep is None else whole[keep]), total
+
+
+def _words(pieces, n, scratch):
+    """``pieces`` with each run of whole 8-byte values (the numbers) copied
+    into one block first, as 8-byte words: numpy copies a [n, 8] byte slice
+    row by row, a column of words at once (4 to 5 times faster)."""
+    run = []
+
+    def flush():
+        if len(run) == 1:
+            out.append((run[0], None))
+        elif run:
+            block = _scratch(scratch, "words%d" % len(out), (n, len(run)), np.uint64)
+            for j, m in enumerate(run):
+                block[:, j] = m.view(np.uint64)[:, 0]
+            out.append((block.view(np.uint8), None))
+        run.clear()
+
+    out = []
+    for m, lengths in pieces:
+        if lengths is None and m.shape[1] == 8 and m.strides == (8, 1):
+            run.append(m)
+            continue
+        flush()
+        out.append((m, lengths))
+    flush()
+    return out
 
 
 def _varint_piece(v):
