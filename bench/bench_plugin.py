@@ -153,7 +153,7 @@ def main(argv=None):
     import qgis_session
     app, plugin = qgis_session.start(ROOT)
     import processing
-    from qgis.core import QgsVectorLayer
+    from qgis.core import QgsProcessingUtils, QgsVectorLayer
     tmp = Path(tempfile.mkdtemp(prefix="profileshift-bench-"))
     try:
         t0 = time.perf_counter()
@@ -207,9 +207,14 @@ def main(argv=None):
                 for key in ("OUTPUT", "VECTORS", "ELLIPSES", "ALIGNMENTS", "PROFILES"):
                     if p.get(key) and os.path.exists(p[key]):   # dirty pages behind
                         os.unlink(p[key])
-                if temporary:
+                if temporary:   # ours are GeoPackages in QGIS's temporary folder: they
+                    files = [v.source().split("|")[0] for v in out.values()   # go too
+                             if isinstance(v, QgsVectorLayer) and v.providerType() == "ogr"]
                     out = None
                     gc.collect()
+                    for f in files:
+                        if f.startswith(QgsProcessingUtils.tempFolder()) and os.path.exists(f):
+                            os.unlink(f)
             return dt, out
 
         # The first call of each in this QGIS session (imports, caches, GDAL's

@@ -68,14 +68,17 @@ def varints(v):
         Bytes of each varint (1 to 8).
     """
     v = np.asarray(v, np.int64)
-    if v.size and (int(v.min()) < 0 or int(v.max()) >= 1 << 56):
+    top = int(v.max()) if v.size else 0
+    if v.size and (int(v.min()) < 0 or top >= 1 << 56):
         raise PagesDeclined("an integer beyond the 8-byte varints")
-    if not v.size or int(v.max()) < 128:                 # one byte each: the value
+    if top < 128:                                        # one byte each: the value
         return v.astype(np.uint8)[..., None], np.ones(v.shape, np.int64)
     width = np.ones(v.shape, np.int64)
     for k in range(1, 8):
+        if top < 1 << (7 * k):
+            break
         width += v >= (1 << (7 * k))
-    w = int(width.max()) if v.size else 1
+    w = int(width.max())
     out = np.zeros(v.shape + (w,), np.uint8)
     for p in range(w):
         group = width - 1 - p                      # 7-bit groups still to come

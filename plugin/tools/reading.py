@@ -249,6 +249,19 @@ def _ogr_columns(layer, fields, feedback):
         return None
 
 
+def _unique_inverse(keys):
+    """``np.unique(keys, return_inverse=True)`` of a 1-D array, without a sort
+    of every row where a sample's few distinct values are all there is (an
+    alignment, a pass, a profile column): then a search in them."""
+    if len(keys) > 4096:
+        sample = np.unique(keys[::len(keys) // 1024])
+        if len(sample) <= 64:
+            pos = np.minimum(np.searchsorted(sample, keys), len(sample) - 1)
+            if (sample[pos] == keys).all():
+                return sample, pos
+    return np.unique(keys, return_inverse=True)
+
+
 def _cells(a, text):
     """Cells of one Arrow column: text as :class:`TextCodes` (each distinct
     text decoded once as UTF-8; masked -> None), numbers as a masked array."""
@@ -264,7 +277,7 @@ def _cells(a, text):
             # and the str objects made from them, stay in the order of sorted texts,
             # which is near the rows' order for ids: later passes touch memory in order)
             keys = data.astype("S8").view(">u8").astype(np.uint64)
-            keys, codes = np.unique(keys, return_inverse=True)
+            keys, codes = _unique_inverse(keys)
             uniq = keys.astype(">u8").view("S8")
         else:
             uniq, codes = np.unique(data, return_inverse=True)

@@ -180,3 +180,17 @@ def test_bulk_messages_are_the_features_messages(plugin_package, gpkg_layers, ta
     assert errors[0] == errors[1]
     fid = [f.id() for f in layer.getFeatures()][row]
     assert errors[0][0].startswith("%s, row %d" % (table, fid)), errors[0]
+
+
+def test_unique_of_few_values_is_numpys(plugin_package):
+    """The search in a sample's values gives numpy's unique and inverse, and
+    falls back to the sort where a value is missing from the sample."""
+    reading = _common(plugin_package)
+    rng = np.random.default_rng(3)
+    cases = [rng.integers(0, 5, 100000), np.repeat(rng.integers(0, 2 ** 63, 50), 2000),
+             rng.integers(0, 10 ** 6, 100000), np.r_[np.zeros(99999, int), 7], np.arange(10)]
+    for keys in cases:
+        keys = np.asarray(keys).astype(np.uint64)
+        got, want = reading._unique_inverse(keys), np.unique(keys, return_inverse=True)
+        assert np.array_equal(got[0], want[0])
+        assert np.array_equal(np.ravel(got[1]), np.ravel(want[1]))
