@@ -195,7 +195,7 @@ def _interleave(pieces, n, scratch):
             if keep is None:
                 keep = _scratch(scratch, "keep", (n, width), bool)
                 keep.fill(True)
-            keep[:, col:col + w] = np.arange(w) < lengths[:, None]
+            np.less(np.arange(w), lengths[:, None], out=keep[:, col:col + w])
             total += lengths
         col += w
     return (whole.ravel() if keep is None else whole[keep]), total
