@@ -65,12 +65,13 @@ Baarda's w, its redundancy number, the critical value and whether it is rejected
 <p>Temporary outputs (the dialog's default) are GeoPackages in QGIS's temporary
 processing folder, not memory layers: QGIS counts them as temporary layers, as it does
 memory layers, and removes that folder when it closes, as it does for the temporary
-outputs of its GDAL algorithms (save them to keep them). Filled in bulk, they
-take about half the time of a memory layer, which QGIS fills attribute by attribute (these
-layers have some 50 fields). Even so, with 10<sup>5</sup> benchmarks reading and reducing
-the survey take longer than QGIS's native:geometrybyexpression making one temporary line
-layer of that size: for large surveys write GeoPackage files, about 1.5 times that
-algorithm's run to a file.</p>
+outputs of its GDAL algorithms (save them to keep them). Their rows are written
+straight into the GeoPackage's SQLite pages, several times faster than QGIS fills a memory
+layer attribute by attribute (these layers have some 50 fields); like memory layers they
+have no spatial index, and they can be edited as any GeoPackage layer. With
+10<sup>5</sup> benchmarks a run to temporary outputs takes about twice QGIS's
+native:geometrybyexpression making one temporary line layer of that size, and a run to
+GeoPackage files about as long as that algorithm's run to a file.</p>
 """
 
 
