@@ -147,10 +147,17 @@ def text_column(cells):
     starts = np.r_[0, ends[:-1] + 1]
     lengths = ends - starts
     width = int(lengths.max())
-    at = starts[:, None] + np.arange(width)
-    inside = np.arange(width) < lengths[:, None]
     body = np.zeros((n, width), np.uint8)
-    body[inside] = data[at[inside]]
+    if width <= 64:                                      # byte j of every text at once
+        last = len(data) - 1
+        for j in range(width):
+            col = data[np.minimum(starts + j, last)]
+            col[lengths <= j] = 0
+            body[:, j] = col
+    else:                                                # long texts: one gather
+        at = starts[:, None] + np.arange(width)
+        inside = np.arange(width) < lengths[:, None]
+        body[inside] = data[at[inside]]
     serial = 2 * lengths + 13
     if null is not None:
         serial[null] = 0

@@ -259,6 +259,10 @@ def _unique_inverse(keys):
             pos = np.minimum(np.searchsorted(sample, keys), len(sample) - 1)
             if (sample[pos] == keys).all():
                 return sample, pos
+        start = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        if len(start) < 0.75 * len(keys):   # runs (an id's passes, ...): sort the runs
+            uniq, inv = np.unique(keys[start], return_inverse=True)
+            return uniq, np.repeat(inv.ravel(), np.diff(np.r_[start, len(keys)]))
     return np.unique(keys, return_inverse=True)
 
 

@@ -183,12 +183,15 @@ def test_bulk_messages_are_the_features_messages(plugin_package, gpkg_layers, ta
 
 
 def test_unique_of_few_values_is_numpys(plugin_package):
-    """The search in a sample's values gives numpy's unique and inverse, and
-    falls back to the sort where a value is missing from the sample."""
+    """The search in a sample's values, and the sort of runs of one value,
+    give numpy's unique and inverse; a value missing from the sample falls
+    back to the sort."""
     reading = _common(plugin_package)
     rng = np.random.default_rng(3)
     cases = [rng.integers(0, 5, 100000), np.repeat(rng.integers(0, 2 ** 63, 50), 2000),
-             rng.integers(0, 10 ** 6, 100000), np.r_[np.zeros(99999, int), 7], np.arange(10)]
+             rng.integers(0, 10 ** 6, 100000), np.r_[np.zeros(99999, int), 7], np.arange(10),
+             np.repeat(rng.integers(0, 10 ** 6, 30000), 2),                     # runs
+             np.repeat(rng.integers(0, 10 ** 6, 9000), rng.integers(1, 4, 9000))]
     for keys in cases:
         keys = np.asarray(keys).astype(np.uint64)
         got, want = reading._unique_inverse(keys), np.unique(keys, return_inverse=True)
