@@ -247,3 +247,18 @@ def test_constant_and_all_null_text_columns(tmp_path):
     got, want = [sqlite3.connect(p).execute(q).fetchall() for p in (path, ref)]
     assert got == want and len(got) == n
     assert sqlite3.connect(path).execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+
+
+def test_no_page_at_the_lock_byte(tmp_path, monkeypatch):
+    """SQLite never uses the page at offset 2^30; a table that would reach it
+    is declined (here with the offset moved to 256 kB), nothing written."""
+    monkeypatch.setattr(sp, "LOCK_BYTE", 256 * 1024)
+    n = 5000
+    path = str(tmp_path / "t.db")
+    root = new_table(path)
+    before = file_bytes(path)
+    with pytest.raises(sp.PagesDeclined, match="lock-byte"):
+        paged(path, root, rows_of(n), n)
+    assert file_bytes(path) == before
+    paged(path, root, rows_of(20), 20)   # what stays below it is written
+    assert len(content(path)) == 20

@@ -45,6 +45,7 @@ __all__ = ["PagesDeclined", "varints", "null_column", "real_column", "integer_co
            "append_to_empty_table"]
 
 CHUNK = 4096           # rows encoded at a time (memory, progress)
+LOCK_BYTE = 0x40000000  # the page holding this offset is never used: files stay below
 MAGIC = b"SQLite format 3\x00"
 
 
@@ -477,6 +478,9 @@ def _write_pages(f, columns, n, page_size, count, progress):
                                  scratch)
         if written == 0 and stop == n and len(pages) == 1:
             return pages[0].tobytes(), count            # one leaf: the root itself
+        leaves = written + len(pages)                    # and interior pages above them
+        if (count + leaves + leaves // 16 + 8) * page_size > LOCK_BYTE:
+            raise PagesDeclined("a database past %d bytes (SQLite's lock-byte page)" % LOCK_BYTE)
         f.write(pages.data)
         written += len(pages)
         last.append(keys)
