@@ -49,9 +49,9 @@ def benchmark_table(alg, parameters, key, context, src, name, feedback):
                                for i, r in enumerate(bt.rows)], bt.row_numbers)
 
 
-def _alignment_value(table, i, key):
-    """One cell of the alignments table as the TOML value (None: not given)."""
-    v = table.raw(key)[i]
+def _alignment_value(table, i, key, v):
+    """Cell ``v`` (row ``i``, column ``key``) of the alignments table as the TOML
+    value (None: not given)."""
     if v is None or (isinstance(v, str) and not v.strip()):
         return None
     if key == "controls":
@@ -66,14 +66,14 @@ def _alignment_value(table, i, key):
 
 def alignment_dicts(table):
     """The ``[[alignment]]`` list of the alignments table (one row each)."""
+    columns = [(k, table.raw(k)) for k in ALIGNMENT_KEYS if table.has(k)]   # each once
     out = []
     for i in range(len(table)):
         d = {}
-        for k in ALIGNMENT_KEYS:
-            if table.has(k):
-                v = _alignment_value(table, i, k)
-                if v is not None:
-                    d[k] = v
+        for k, cells in columns:
+            v = _alignment_value(table, i, k, cells[i])
+            if v is not None:
+                d[k] = v
         out.append(d)
     return out
 
@@ -82,18 +82,17 @@ def profile_dicts(table, benchmarks):
     """The ``[[profile]]`` list: from the profiles table (id, common_line), or
     each profile of the benchmarks in order of appearance."""
     if table is None:
-        seen = []
+        seen = {}   # in order of appearance
         if benchmarks.has("profile"):
-            for p in benchmarks.strings("profile", required=False):
-                if p and p not in seen:
-                    seen.append(p)
-        return [{"id": p} for p in seen]
+            seen = dict.fromkeys(benchmarks.strings("profile", required=False).tolist())
+        return [{"id": p} for p in seen if p]
     table.require("id")
+    common = table.raw("common_line") if table.has("common_line") else None
     out = []
     for i, pid in enumerate(table.strings("id")):
         d = {"id": pid}
-        if table.has("common_line"):
-            cl = split_ids(table.raw("common_line")[i])
+        if common is not None:
+            cl = split_ids(common[i])
             if cl:
                 d["common_line"] = cl
         out.append(d)
