@@ -67,7 +67,7 @@ def _layer(path, name, header, columns, types, points=None, crs="EPSG:32635"):
     return layer
 
 
-def make_survey(folder, A, per=98, seed=1):
+def make_survey(folder, A, per=98, seed=1, per_profile=100):
     from qgis.PyQt.QtCore import QVariant
     D = QVariant.Double
     rng = np.random.default_rng(seed)
@@ -83,7 +83,7 @@ def make_survey(folder, A, per=98, seed=1):
         st.append(s)
         tg.append(t)
         ids += [s, t]
-        prof += ["P%d" % (a // 100)] * 2
+        prof += ["P%d" % (a // per_profile)] * 2
         al += ["", ""]
         ux, uy = np.sin(az[a]), np.cos(az[a])   # along S -> O
         E += [E0[a], E0[a] + L * ux]
@@ -92,7 +92,7 @@ def make_survey(folder, A, per=98, seed=1):
         d = np.linspace(5.0, L - 5.0, per)
         off = rng.uniform(-2, 2, per)            # across the alignment
         ids += ["B%d_%d" % (a, i) for i in range(per)]
-        prof += ["P%d" % (a // 100)] * per
+        prof += ["P%d" % (a // per_profile)] * per
         al += ["A%d" % a] * per
         E += list(E0[a] + d * ux + off * uy)
         N += list(N0[a] + d * uy - off * ux)
@@ -129,7 +129,8 @@ def make_survey(folder, A, per=98, seed=1):
     par = _layer(folder / "parallaxes.gpkg", "parallaxes", ["alignment", "plate", "id", "pass",
                                                             "px_mm", "pz_mm"],
                  [pa, pp, pi, ps, px, pz], {"plate": QVariant.Int, "px_mm": D, "pz_mm": D})
-    rows = [["A%d" % a, "P%d" % (a // 100), st[a], tg[a], "", 1.5, 0.0, 0.0] for a in range(A)]
+    rows = [["A%d" % a, "P%d" % (a // per_profile), st[a], tg[a], "", 1.5, 0.0, 0.0]
+            for a in range(A)]
     keys = ["id", "profile", "station", "target", "controls", "instrument_height_m",
             "instrument_height_change_mm", "focal_length_change_mm"]
     cols = [list(c) for c in zip(*rows)]
