@@ -18,7 +18,7 @@ from qgis.PyQt.QtCore import QVariant
 from ..core.method import accuracy_plan
 from ..core.method.accuracy_plan import PLAN_CONTROL_COLUMNS, PLAN_POINT_COLUMNS
 from .tools.algorithm import ProfileShiftAlgorithm
-from .tools.crs import check_projected_metres, qgis_factors, transform_to
+from .tools.crs import qgis_factors, target_or_source_crs, transform_to
 from .tools.features import attribute_rows, geometries, write_features
 from .tools.feedback import one_line_errors, progress_callback
 from .tools.reading import line_ends, source_name
@@ -135,12 +135,8 @@ and RMS a-priori errors of the other benchmarks.</li></ul>
         src = self.parameterAsSource(parameters, self.INPUT, context)
         if src is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
-        crs = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        given = crs.isValid()
-        if not given:
-            crs = src.sourceCrs()
-        check_projected_metres(crs, "planned alignments",
-                               where=(None if given else source_name(src, "line"), None, None))
+        crs = target_or_source_crs(self, parameters, self.TARGET_CRS, context, src,
+                                   "planned alignments", source_name(src, "line"))
         num = {k: self.parameterAsDouble(parameters, k, context) for k in (
             self.STEP, self.START, self.FOCAL_LENGTH, self.INSTRUMENT_HEIGHT, self.SIGMA_PARALLAX,
             self.M_PLAN, self.M_H, self.M_CONTROL, self.TAPING_RATIO, self.CONTROL_DISTANCE)}

@@ -18,7 +18,7 @@ from ..core.input import gridscale
 from ..core.method import frames
 from ..core.outputs import layers
 from .tools.algorithm import ProfileShiftAlgorithm
-from .tools.crs import check_projected_metres, qgis_factors, transform_to
+from .tools.crs import qgis_factors, target_or_source_crs, transform_to
 from .tools.features import extended_rows, geometries, write_features
 from .tools.feedback import bulk_work, one_line_errors
 from .tools.reading import check_fields, features_table, source_name
@@ -189,11 +189,8 @@ for the 1-sigma ellipse), as the ellipses layer of "Benchmark shifts".</p>
         if src is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
         name = source_name(src, "points")
-        crs = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        given = crs.isValid()
-        if not given:
-            crs = src.sourceCrs()
-        check_projected_metres(crs, "the vectors", where=(None if given else name, None, None))
+        crs = target_or_source_crs(self, parameters, self.TARGET_CRS, context, src,
+                                   "the vectors", name)
         f = self._fields(parameters, context)
         needed = ([f[self.FIELD_DE], f[self.FIELD_DN]]
                   if self.parameterAsEnum(parameters, self.MODE, context) == 0 else

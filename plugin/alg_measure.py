@@ -25,11 +25,9 @@ from qgis.core import (
 from ..core.commands.measure import measure_loaded, staged_chips
 from ..core.commands.options import survey_inputs
 from ..core.input.errors import SurveyError
-from ..core.outputs.atomic import check_not_input
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.features import attribute_rows, fields_for, write_features
 from .tools.feedback import one_line_errors, progress_callback
-from .tools.sinks import destination_files
 from .tools.survey_file import read_two_epoch_survey
 
 TRANSFORMS = ("affine", "projective")
@@ -140,15 +138,14 @@ python3-pil; the Windows and macOS installers include them).</p>
         if survey.options.get("images") is None:
             raise QgsProcessingException(f"{os.path.basename(path)}: the survey names no "
                                          "images table in [tables] (images = \"images.csv\")")
-        for dest in destination_files(parameters.get(self.OUTPUT), context):
-            check_not_input(dest, survey_inputs(path, survey))
+        inputs = survey_inputs(path, survey)
+        self.check_destinations(parameters, context, [self.OUTPUT], inputs)
         chips_dir = self.parameterAsString(parameters, self.CHIPS, context) or None
         tick = progress_callback(feedback, 0.0, 90.0)
         # the chips as the CLI's --chips writes them: staged, renamed into the
         # folder when the measurement ends (also when it fails, to see the
         # failing point), never over an input; QGIS's destinations overwrite
-        with staged_chips(SimpleNamespace(chips=chips_dir, overwrite=True),
-                          survey_inputs(path, survey)) as chips:
+        with staged_chips(SimpleNamespace(chips=chips_dir, overwrite=True), inputs) as chips:
             try:
                 _, m = measure_loaded(survey, None, chips, tick, options=opts)
             except SurveyError as e:   # the CLI's option is this dialog's parameter

@@ -27,15 +27,14 @@ from ..core.input.epoch_survey import read_epoch_survey
 from ..core.method.dispatch import reduce_survey
 from ..core.outputs.atomic import check_not_input, write_atomic
 from ..core.outputs.dem import open_dem
-from ..core.outputs.report import (is_many_series, report_inputs, report_options,
-                                   reported_pair)
+from ..core.outputs.report import report_inputs, report_options, reported_pair
 from ..core.outputs.report_content import build_report, lineage
 from ..core.outputs.report_html import write_html
 from .tools.algorithm import ProfileShiftAlgorithm
 from .tools.crs import check_projected_metres, crs_from_definition, survey_grid_scale
 from .tools.feedback import one_line_errors, progress_callback
 from .tools.report_pdf import write_pdf_qt
-from .tools.survey_file import check_format
+from .tools.survey_file import MANY_SERIES_FORMAT, check_format
 from .tools import temporal
 from .tools.temporal import ALPHA, reduce_series
 
@@ -105,8 +104,8 @@ line and writes nothing.</p>
     def _run(self, parameters, context, feedback):
         path = self.parameterAsFile(parameters, self.SURVEY, context)
         feedback.setProgress(0)
-        check_format(path)
-        if is_many_series(path):
+        # check_format refuses a format the core does not read, located at its key
+        if check_format(path) == MANY_SERIES_FORMAT:
             results, survey, epochs, inputs = self._reduce_series(path, parameters, context,
                                                                   feedback)
             chips = None

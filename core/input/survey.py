@@ -310,7 +310,6 @@ def _profiles(meta, data, bm, bindex, bt):
                                      "common_line", "profile", j)
         _common_line_length(meta, p, j, pid, cl, bm, bindex)
         profiles.append(Profile(pid, tuple(cl)))
-    declared = {p.id for p in profiles}
     for u, pid in enumerate(uniq):
         if pid not in declared:
             raise bt.error(f"profile '{pid}' is not declared in the survey's [[profile]] "

@@ -480,7 +480,8 @@ def read_csv_table(path, name=None, numbers=()):
         table = _read_fast(path, name, set(numbers))
     except (OSError, ValueError, UnicodeError, csv.Error):
         table = None
-    table = table if table is not None else _read_careful(path, name)
+    if table is None:
+        return _read_careful(path, name)   # (it checks the header first)
     _check_header(table.header, name)
     return table
 

@@ -409,34 +409,15 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None,
         if direct and n else None
     con = sqlite3.connect(path, isolation_level=None)
     try:
-        gcol, srs_id, pk = _table_layout(con, path, table, names)
+        layout = _table_layout(con, path, table, names)[:3] if paged is None else None
         con.execute("BEGIN IMMEDIATE")
         try:
-            if paged is None and con.execute("SELECT count(*) FROM %s" % _quote(table)
-                                             ).fetchone()[0]:   # (pages: checked there)
-                raise GpkgFillError("table %r is not empty" % table)
-            triggers = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'trigger'"
-                                   " AND lower(tbl_name) = lower(?)", (table,)).fetchall()
-            rtree = "rtree_%s_%s" % (table, gcol)
-            has_rtree = con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
-                                    "lower(name) = lower(?)", (rtree,)).fetchone() is not None
             if paged is None:
-                for name, _ in triggers:
-                    con.execute("DROP TRIGGER %s" % _quote(name))
-                blobs, env = geometry_blobs(coords, kind, srs_id)
-                binding = _bindings(con, columns, names, n)
-                _insert_rows(con, table, [pk, gcol] + list(names), binding, blobs, progress)
+                env = _insert_all(con, table, layout, columns, names, coords, kind, progress)
             else:
-                env = paged
-                _set_sequence(con, table, n)
-            ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
-            if has_rtree and ok.any():
-                idx = np.flatnonzero(ok)
-                _write_rtree(con, rtree, idx + 1, env[idx])
-            _update_contents(con, table, env, ok, n)
-            if paged is None:
-                for _, trigger_sql in triggers:
-                    con.execute(trigger_sql)
+                env, sequence = paged
+                _set_sequence(con, sequence, n)
+            _update_contents(con, table, env, n)
             con.execute("COMMIT")
         except BaseException:
             con.execute("ROLLBACK")
@@ -446,6 +427,33 @@ def fill_feature_table(path, table, columns, names, coords, kind, progress=None,
     if progress is not None:
         progress(1.0)
     return n
+
+
+def _insert_all(con, table, layout, columns, names, coords, kind, progress):
+    """The INSERT route of :func:`fill_feature_table` inside its transaction:
+    the table's triggers dropped, the rows inserted, the spatial index
+    bulk-loaded, the triggers recreated; returns the geometries' envelopes."""
+    gcol, srs_id, pk = layout
+    n = len(coords)
+    if con.execute("SELECT count(*) FROM %s" % _quote(table)).fetchone()[0]:
+        raise GpkgFillError("table %r is not empty" % table)
+    triggers = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'trigger'"
+                           " AND lower(tbl_name) = lower(?)", (table,)).fetchall()
+    rtree = "rtree_%s_%s" % (table, gcol)
+    has_rtree = con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                            "lower(name) = lower(?)", (rtree,)).fetchone() is not None
+    for name, _ in triggers:
+        con.execute("DROP TRIGGER %s" % _quote(name))
+    blobs, env = geometry_blobs(coords, kind, srs_id)
+    binding = _bindings(con, columns, names, n)
+    _insert_rows(con, table, [pk, gcol] + list(names), binding, blobs, progress)
+    ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
+    if has_rtree and ok.any():
+        idx = np.flatnonzero(ok)
+        _write_rtree(con, rtree, idx + 1, env[idx])
+    for _, trigger_sql in triggers:
+        con.execute(trigger_sql)
+    return env
 
 
 def _affinity(declared):
@@ -471,12 +479,11 @@ def _page_column(a, affinity, n):
     a = np.asarray(np.ma.getdata(a))
     if len(a) != n:
         raise sqlite_pages.PagesDeclined("a column of %d rows for %d features" % (len(a), n))
-    if a.dtype.kind == "f" and affinity in ("REAL", "BLOB"):
+    if (a.dtype.kind == "f" and affinity in ("REAL", "BLOB")) or \
+            (a.dtype.kind in "iu" and affinity == "REAL"):       # REAL makes reals of ints
         return sqlite_pages.real_column(a, mask)
     if a.dtype.kind in "iub" and affinity in ("INTEGER", "NUMERIC", "BLOB"):
         return sqlite_pages.integer_column(a, mask)
-    if a.dtype.kind in "iu" and affinity == "REAL":
-        return sqlite_pages.real_column(a.astype(float), mask)
     if a.dtype.kind not in "fiub" and affinity in ("TEXT", "BLOB"):
         cells = sql_values(a)
         if mask is not None:
@@ -488,14 +495,15 @@ def _page_column(a, affinity, n):
 
 def _write_pages(path, table, columns, names, coords, kind, progress):
     """The rows as pages of the empty ``table`` (:func:`fill_feature_table`'s
-    ``direct``): the geometries' envelopes, or None where the table or the
-    values are not ones :mod:`.sqlite_pages` writes (nothing written then)."""
+    ``direct``): (the geometries' envelopes, the table's name in
+    ``sqlite_sequence`` or None), or None where the table or the values are not
+    ones :mod:`.sqlite_pages` writes (nothing written then)."""
     con = sqlite3.connect("file:%s?mode=ro" % path, uri=True)
     try:
-        gcol, srs_id, pk = _table_layout(con, path, table, names)
-        info = con.execute("PRAGMA table_info(%s)" % _quote(table)).fetchall()
-        root, sql = con.execute("SELECT rootpage, sql FROM sqlite_master WHERE type = 'table'"
-                                " AND lower(name) = lower(?)", (table,)).fetchone()
+        gcol, srs_id, pk, info = _table_layout(con, path, table, names)
+        exact, root, sql = con.execute(
+            "SELECT name, rootpage, sql FROM sqlite_master WHERE type = 'table' AND "
+            "lower(name) = lower(?)", (table,)).fetchone()
         others = con.execute(
             "SELECT count(*) FROM sqlite_master WHERE (type = 'index' AND lower(tbl_name) = "
             "lower(?)) OR (type = 'table' AND lower(name) = lower(?))",
@@ -527,23 +535,22 @@ def _write_pages(path, table, columns, names, coords, kind, progress):
             path, root, cols, n, None if progress is None else (lambda f: progress(0.9 * f)))
     except sqlite_pages.PagesDeclined:
         return None
-    return env
+    return env, (exact if "AUTOINCREMENT" in sql.upper() else None)
 
 
-def _set_sequence(con, table, n):
-    """``sqlite_sequence`` of an AUTOINCREMENT ``table`` after rows 1..n were
-    written as pages (an INSERT would have set it)."""
-    row = con.execute("SELECT name, sql FROM sqlite_master WHERE type = 'table' AND "
-                      "lower(name) = lower(?)", (table,)).fetchone()
-    if row is None or "AUTOINCREMENT" not in (row[1] or "").upper():
+def _set_sequence(con, name, n):
+    """``sqlite_sequence`` of the AUTOINCREMENT table ``name`` (None: not one)
+    after rows 1..n were written as pages (an INSERT would have set it)."""
+    if name is None:
         return
-    if con.execute("UPDATE sqlite_sequence SET seq = ? WHERE name = ?", (n, row[0])).rowcount == 0:
-        con.execute("INSERT INTO sqlite_sequence (name, seq) VALUES (?, ?)", (row[0], n))
+    if con.execute("UPDATE sqlite_sequence SET seq = ? WHERE name = ?", (n, name)).rowcount == 0:
+        con.execute("INSERT INTO sqlite_sequence (name, seq) VALUES (?, ?)", (name, n))
 
 
 def _table_layout(con, path, table, names):
-    """The geometry column, its ``srs_id`` and the primary key of ``table``;
-    :class:`GpkgFillError` if it is no feature table or lacks one of ``names``."""
+    """The geometry column, its ``srs_id``, the primary key of ``table`` and its
+    ``PRAGMA table_info``; :class:`GpkgFillError` if it is no feature table or
+    lacks one of ``names``."""
     try:
         geo = con.execute("SELECT column_name, srs_id FROM gpkg_geometry_columns "
                           "WHERE lower(table_name) = lower(?)", (table,)).fetchone()
@@ -559,7 +566,7 @@ def _table_layout(con, path, table, names):
     if missing or len(pk) != 1:
         raise GpkgFillError("table %r lacks the columns %s" % (table, ", ".join(missing)
                                                               or "(primary key)"))
-    return gcol, srs_id, pk[0]
+    return gcol, srs_id, pk[0], info
 
 
 def _bindings(con, columns, names, n):
@@ -594,9 +601,11 @@ def _insert_rows(con, table, sql_columns, binding, blobs, progress):
             progress(0.9 * stop / n)
 
 
-def _update_contents(con, table, env, ok, n):
-    """The extent and ``last_change`` of ``table`` in ``gpkg_contents``, its
-    feature count in GDAL's ``gpkg_ogr_contents`` (if present)."""
+def _update_contents(con, table, env, n):
+    """The extent (of the envelopes ``env``) and ``last_change`` of ``table`` in
+    ``gpkg_contents``, its feature count in GDAL's ``gpkg_ogr_contents`` (if
+    present)."""
+    ok = np.isfinite(env[:, 0]) if n else np.zeros(0, bool)
     ext = ((float(env[ok, 0].min()), float(env[ok, 2].min()), float(env[ok, 1].max()),
             float(env[ok, 3].max())) if ok.any() else (None, None, None, None))
     con.execute("UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ?, "

@@ -78,6 +78,17 @@ class ProfileShiftAlgorithm(QgsProcessingAlgorithm):
                     files.append(parts.get("path") or "")
         return [f for f in files if f]
 
+    def check_destinations(self, parameters, context, keys, inputs=()):
+        """The files each output of ``keys`` names ({key: [path]}); one that is an
+        input (of the parameters or ``inputs``) stops the run with the CLI's
+        message."""
+        reads = self.input_files(parameters, context) + [str(p) for p in inputs if p]
+        dests = {key: destination_files(parameters.get(key), context) for key in keys}
+        for paths in dests.values():
+            for path in paths:
+                check_not_input(path, reads)
+        return dests
+
     def open_sinks(self, parameters, context, specs, inputs=()):
         """Create the sinks named in ``specs`` [(key, fields, wkb_type, crs, style)].
 
@@ -86,14 +97,10 @@ class ProfileShiftAlgorithm(QgsProcessingAlgorithm):
         ``inputs``, e.g. a survey file's tables) stops the run, as the CLI does,
         before any sink is created.
         """
-        reads = self.input_files(parameters, context) + [str(p) for p in inputs if p]
-        for key, *_ in specs:
-            for path in destination_files(parameters.get(key), context):
-                check_not_input(path, reads)
+        dests = self.check_destinations(parameters, context, [s[0] for s in specs], inputs)
         sinks = Sinks(context)
         for key, fields, wkb, crs, style in specs:
-            new = [p for p in destination_files(parameters.get(key), context)
-                   if not os.path.exists(p)]
+            new = [p for p in dests[key] if not os.path.exists(p)]
             sink, dest = self.parameterAsSink(parameters, key, context, fields, wkb, crs)
             if sink is None:
                 continue

@@ -152,6 +152,18 @@ def check_projected_metres(crs, what="benchmark coordinates", label=None, where=
              f"{QgsUnitTypes.toString(crs.mapUnits())}: expected metres{hint}")
 
 
+def target_or_source_crs(alg, parameters, key, context, source, what, name):
+    """The CRS parameter ``key`` of ``alg``, else that of the feature source
+    ``source`` (the layer ``name``), checked to be projected in metres
+    (:func:`check_projected_metres`, naming the layer when it is its CRS)."""
+    crs = alg.parameterAsCrs(parameters, key, context)
+    given = crs.isValid()
+    if not given:
+        crs = source.sourceCrs()
+    check_projected_metres(crs, what, where=(None if given else name, None, None))
+    return crs
+
+
 def transform_to(source_crs, dest_crs, context):
     """QgsCoordinateTransform, or None when the CRSs are the same."""
     if not source_crs.isValid() or not dest_crs.isValid() or source_crs == dest_crs:

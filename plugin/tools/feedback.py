@@ -2,9 +2,9 @@
 
 * :class:`Canceled` and :func:`progress_callback`: the core's ``progress``
   callables set the Processing progress and stop the work once the user cancels;
-* :func:`survey_exception`: the CLI's one-line message as a
-  ``QgsProcessingException``; :func:`one_line_errors`, the decorator of a
-  ``processAlgorithm`` that turns the core's errors and a cancel into them;
+* :func:`one_line_errors`: the decorator of a ``processAlgorithm`` that turns
+  the core's errors (the CLI's one-line messages) and a cancel into
+  ``QgsProcessingException``s;
 * :func:`bulk_work`: the garbage collector paused during bulk column work.
 """
 
@@ -16,7 +16,7 @@ from qgis.PyQt.QtCore import QCoreApplication
 
 from ...core.input.errors import SurveyError
 
-__all__ = ["Canceled", "progress_callback", "survey_exception", "one_line_errors", "bulk_work",
+__all__ = ["Canceled", "progress_callback", "one_line_errors", "bulk_work",
            "CHUNK"]
 
 CHUNK = 5000      # features per cancellation check and progress step
@@ -37,11 +37,6 @@ def progress_callback(feedback, lo, hi):
             feedback.setProgress(lo + (hi - lo) * float(fraction))
 
     return tick
-
-
-def survey_exception(error):
-    """The CLI's one-line message as a QgsProcessingException."""
-    return QgsProcessingException(str(error))
 
 
 def one_line_errors(*also):

@@ -14,7 +14,7 @@ from ...core.input.epoch_survey import FORMAT as MANY_SERIES_FORMAT
 from ...core.input.model import FORMATS
 from ...core.input.survey_file import Meta, TomlText, load_toml
 
-__all__ = ["EPOCHS_ALGORITHM", "check_format", "read_two_epoch_survey"]
+__all__ = ["EPOCHS_ALGORITHM", "MANY_SERIES_FORMAT", "check_format", "read_two_epoch_survey"]
 
 #: the algorithm of many-series survey files (its display name and id)
 EPOCHS_ALGORITHM = ('"Run a many-series survey file"', "profileshift:runepochs")
